@@ -1,0 +1,255 @@
+"""Shared plumbing for rc2's rclpy nodes: time stamps, QoS, parameters, diagnostics, main().
+
+Nodes stay thin: they declare a frozen parameter dataclass, wire topics to pure code, and run
+through :func:`run_node`. Nothing here contains an algorithm.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+# --- time ---------------------------------------------------------------------------------------
+
+
+def stamp_to_s(stamp: TimeMsg) -> float:
+    """builtin_interfaces/Time -> float seconds."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def s_to_stamp(t_s: float) -> TimeMsg:
+    """float seconds -> builtin_interfaces/Time, rounded to the nearest nanosecond."""
+    ns = int(round(t_s * 1e9))
+    msg = TimeMsg()
+    msg.sec, msg.nanosec = divmod(ns, 1_000_000_000)
+    return msg
+
+
+def stamp_ns(stamp: TimeMsg) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds (exact; use it to match lockstep stamps)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+# --- QoS ----------------------------------------------------------------------------------------
+
+# State and command streams: reliable, deep enough that an integrating subscriber (momentum
+# residual, recorder) never loses a sample while it is briefly slower than the publisher.
+STATE_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE,
+)
+# Latched (last value kept for late joiners): /collision/detected, trajectories, goals.
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# /clock: best-effort would be conventional, but reliable keeps use_sim_time nodes consistent.
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE
+)
+
+
+# --- parameters ---------------------------------------------------------------------------------
+
+
+class ParameterError(ValueError):
+    """A node parameter is invalid; the message names the node, the parameter and the reason."""
+
+
+def param(default: Any, description: str, *, low: float | None = None, high: float | None = None,
+          choices: Sequence[Any] | None = None) -> Any:
+    """A dataclass field carrying a ROS parameter's description and validation rule.
+
+    Use inside a frozen parameter dataclass: ``rate_hz: float = param(1000.0, "physics rate", low=1)``.
+    Lists must be given as tuples (immutable defaults).
+    """
+    meta = {"description": description, "low": low, "high": high, "choices": choices}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def validate_fields(obj: Any) -> None:
+    """Check every field of a parameter dataclass against its ``param`` rule (raises ValueError)."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        low, high, choices = f.metadata.get("low"), f.metadata.get("high"), f.metadata.get("choices")
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        for v in values:
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                if v != v:  # NaN
+                    raise ValueError(f"'{f.name}' is NaN")
+                if low is not None and v < low:
+                    raise ValueError(f"'{f.name}' = {v} is below its minimum {low}")
+                if high is not None and v > high:
+                    raise ValueError(f"'{f.name}' = {v} is above its maximum {high}")
+        if choices is not None and value not in choices:
+            raise ValueError(f"'{f.name}' = {value!r} is not one of {list(choices)}")
+
+
+def _descriptor(f: dataclasses.Field[Any]) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=str(f.metadata.get("description", "")))
+    low, high = f.metadata.get("low"), f.metadata.get("high")
+    default = f.default
+    if low is not None and high is not None and not isinstance(default, (tuple, list, bool)):
+        if isinstance(default, int):
+            d.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=0)]
+        elif isinstance(default, float):
+            d.floating_point_range = [FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
+    if f.metadata.get("choices") is not None:
+        d.additional_constraints = f"one of {list(f.metadata['choices'])}"
+    return d
+
+
+def _ros_default(value: Any) -> Any:
+    if isinstance(value, tuple):
+        if not value:
+            return Parameter.Type.DOUBLE_ARRAY  # empty list: declare as double array
+        return list(value)
+    return value
+
+
+def declare_params(node: Node, cls: type[Any], prefix: str = "") -> Any:
+    """Declare every field of the frozen dataclass ``cls`` as a ROS parameter and build it.
+
+    Raises:
+        ParameterError: a value has the wrong type or breaks its rule; names node and parameter.
+    """
+    values: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        name = prefix + f.name
+        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        try:
+            node.declare_parameter(name, _ros_default(default), _descriptor(f))
+            value = node.get_parameter(name).value
+        except Exception as exc:  # rclpy raises several types for bad overrides
+            raise ParameterError(f"node '{node.get_name()}': parameter '{name}': {exc}") from exc
+        if isinstance(default, tuple):
+            value = tuple(value) if value is not None else ()
+        elif isinstance(default, float) and isinstance(value, int):
+            value = float(value)
+        values[f.name] = value
+    try:
+        obj = cls(**values)
+        validate_fields(obj)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"node '{node.get_name()}': invalid parameters: {exc}") from exc
+    return obj
+
+
+# --- diagnostics and throttled logs --------------------------------------------------------------
+
+
+class Throttle:
+    """True at most once per ``period_s`` of wall time per key (for throttled error logs)."""
+
+    def __init__(self, period_s: float = 2.0) -> None:
+        self.period_s = period_s
+        self._last: dict[str, float] = {}
+        self.counts: dict[str, int] = {}
+
+    def __call__(self, key: str) -> bool:
+        self.counts[key] = self.counts.get(key, 0) + 1
+        now = time.monotonic()
+        if now - self._last.get(key, -1e18) >= self.period_s:
+            self._last[key] = now
+            return True
+        return False
+
+
+LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR,
+          "stale": DiagnosticStatus.STALE}
+
+
+class Diagnostics:
+    """Publishes ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) for one node.
+
+    Call :meth:`set` to change the status (published at once when level or message changes) and
+    :meth:`tick` from the node's loop with the current sim time to republish about once per
+    ``period_s`` of that time.
+    """
+
+    def __init__(self, node: Node, hardware_id: str = "", period_s: float = 1.0) -> None:
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._name = f"{node.get_name()}"
+        self._hw = hardware_id
+        self._period_s = period_s
+        self._last_pub_t: float | None = None
+        self.level = "ok"
+        self.message = "ok"
+        self.values: dict[str, str] = {}
+
+    def set(self, level: str, message: str, t_s: float = 0.0, **values: Any) -> None:
+        changed = (level, message) != (self.level, self.message)
+        self.level, self.message = level, message
+        self.values.update({k: str(v) for k, v in values.items()})
+        if changed:
+            self.publish(t_s)
+
+    def update(self, **values: Any) -> None:
+        self.values.update({k: str(v) for k, v in values.items()})
+
+    def tick(self, t_s: float) -> None:
+        if self._last_pub_t is None or t_s - self._last_pub_t >= self._period_s or t_s < self._last_pub_t:
+            self.publish(t_s)
+
+    def publish(self, t_s: float) -> None:
+        self._last_pub_t = t_s
+        arr = DiagnosticArray()
+        arr.header.stamp = s_to_stamp(t_s)
+        st = DiagnosticStatus(level=LEVELS[self.level], name=self._name, message=self.message,
+                              hardware_id=self._hw)
+        st.values = [KeyValue(key=k, value=v) for k, v in sorted(self.values.items())]
+        arr.status = [st]
+        self._pub.publish(arr)
+
+
+# --- main() -------------------------------------------------------------------------------------
+
+
+def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
+             spin: Callable[[Node], None] | None = None) -> int:
+    """Standard node ``main``: init, build, spin, exit cleanly on SIGINT/SIGTERM.
+
+    ``make_node`` may raise ParameterError (or another ValueError) for a bad configuration: it is
+    printed as one clear line and the process exits with status 2 without a traceback.
+    ``spin`` replaces ``rclpy.spin`` for nodes that run their own loop.
+    """
+    args = list(sys.argv if argv is None else argv)
+    rclpy.init(args=args)
+    node: Node | None = None
+    status = 0
+    try:
+        node = make_node()
+        if spin is None:
+            rclpy.spin(node)
+        else:
+            spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        status = 2
+    finally:
+        if node is not None:
+            close = getattr(node, "close", None)
+            if callable(close):
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status

@@ -1,0 +1,1 @@
+"""rc2_planning package."""

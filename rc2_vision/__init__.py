@@ -1,0 +1,1 @@
+"""rc2_vision package."""

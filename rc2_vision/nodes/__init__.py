@@ -1,0 +1,1 @@
+"""ROS 2 node wrappers (thin: topics and parameters only)."""
