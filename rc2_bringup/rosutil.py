@@ -15,11 +15,15 @@ from typing import Any
 import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+from rc2_control.params import param, validate_fields
+
+__all__ = ["param", "validate_fields"]  # re-exported for node modules
 
 # --- time ---------------------------------------------------------------------------------------
 
@@ -31,7 +35,7 @@ def stamp_to_s(stamp: TimeMsg) -> float:
 
 def s_to_stamp(t_s: float) -> TimeMsg:
     """float seconds -> builtin_interfaces/Time, rounded to the nearest nanosecond."""
-    ns = int(round(t_s * 1e9))
+    ns = round(t_s * 1e9)
     msg = TimeMsg()
     msg.sec, msg.nanosec = divmod(ns, 1_000_000_000)
     return msg
@@ -72,35 +76,6 @@ class ParameterError(ValueError):
     """A node parameter is invalid; the message names the node, the parameter and the reason."""
 
 
-def param(default: Any, description: str, *, low: float | None = None, high: float | None = None,
-          choices: Sequence[Any] | None = None) -> Any:
-    """A dataclass field carrying a ROS parameter's description and validation rule.
-
-    Use inside a frozen parameter dataclass: ``rate_hz: float = param(1000.0, "physics rate", low=1)``.
-    Lists must be given as tuples (immutable defaults).
-    """
-    meta = {"description": description, "low": low, "high": high, "choices": choices}
-    return dataclasses.field(default=default, metadata=meta)
-
-
-def validate_fields(obj: Any) -> None:
-    """Check every field of a parameter dataclass against its ``param`` rule (raises ValueError)."""
-    for f in dataclasses.fields(obj):
-        value = getattr(obj, f.name)
-        low, high, choices = f.metadata.get("low"), f.metadata.get("high"), f.metadata.get("choices")
-        values = value if isinstance(value, (tuple, list)) else (value,)
-        for v in values:
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                if v != v:  # NaN
-                    raise ValueError(f"'{f.name}' is NaN")
-                if low is not None and v < low:
-                    raise ValueError(f"'{f.name}' = {v} is below its minimum {low}")
-                if high is not None and v > high:
-                    raise ValueError(f"'{f.name}' = {v} is above its maximum {high}")
-        if choices is not None and value not in choices:
-            raise ValueError(f"'{f.name}' = {value!r} is not one of {list(choices)}")
-
-
 def _descriptor(f: dataclasses.Field[Any]) -> ParameterDescriptor:
     d = ParameterDescriptor(description=str(f.metadata.get("description", "")))
     low, high = f.metadata.get("low"), f.metadata.get("high")
@@ -132,7 +107,9 @@ def declare_params(node: Node, cls: type[Any], prefix: str = "") -> Any:
     values: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         name = prefix + f.name
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        if f.default is dataclasses.MISSING:
+            raise TypeError(f"parameter field '{f.name}' of {cls.__name__} needs a default")
+        default = f.default
         try:
             node.declare_parameter(name, _ros_default(default), _descriptor(f))
             value = node.get_parameter(name).value
@@ -250,6 +227,6 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
             close = getattr(node, "close", None)
             if callable(close):
                 close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+            node.destroy_node()  # type: ignore[no-untyped-call]
+        rclpy.try_shutdown()  # type: ignore[attr-defined]
     return status

@@ -1,0 +1,45 @@
+"""Parameter dataclass fields with descriptions and validation rules (pure, no ROS).
+
+A node's parameters, and a control law's gains, are one frozen dataclass whose fields are made
+with :func:`param`; :func:`validate_fields` checks them. The node layer
+(``rc2_bringup.rosutil.declare_params``) turns the same metadata into ROS parameter descriptors.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+
+def param(default: Any, description: str, *, low: float | None = None, high: float | None = None,
+          choices: Sequence[Any] | None = None) -> Any:
+    """A dataclass field carrying a parameter's description and validation rule.
+
+    Use inside a frozen dataclass: ``rate_hz: float = param(1000.0, "physics rate [Hz]", low=1)``.
+    Lists are given as tuples (immutable defaults); ``low``/``high`` apply to every element.
+    """
+    meta = {"description": description, "low": low, "high": high, "choices": choices}
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def validate_fields(obj: Any) -> None:
+    """Check every field of a parameter dataclass against its :func:`param` rule.
+
+    Raises:
+        ValueError: naming the field, its value and the rule it breaks.
+    """
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        low, high, choices = f.metadata.get("low"), f.metadata.get("high"), f.metadata.get("choices")
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        for v in values:
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                if v != v:  # NaN
+                    raise ValueError(f"'{f.name}' is NaN")
+                if low is not None and v < low:
+                    raise ValueError(f"'{f.name}' = {v} is below its minimum {low}")
+                if high is not None and v > high:
+                    raise ValueError(f"'{f.name}' = {v} is above its maximum {high}")
+        if choices is not None and value not in choices:
+            raise ValueError(f"'{f.name}' = {value!r} is not one of {list(choices)}")
