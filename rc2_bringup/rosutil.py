@@ -227,6 +227,6 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
             close = getattr(node, "close", None)
             if callable(close):
                 close()
-            node.destroy_node()  # type: ignore[no-untyped-call]
+            node.destroy_node()
         rclpy.try_shutdown()  # type: ignore[attr-defined]
     return status
