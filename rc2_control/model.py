@@ -1,0 +1,462 @@
+"""Rigid-body dynamic model of a robot: the one wrapper around Pinocchio in rc2.
+
+A :class:`RobotModel` is built from a robot's URDF (by robot name through
+:func:`rc2_control.robots.load_robot_spec`, or from a URDF path) and speaks the course's names for the
+joint-space dynamics
+
+    M(q) qdd + C(q, qd) qd + g(q) = tau                                    (002 eq. (1))
+
+with ``inertia(q) = M``, ``coriolis(q, qd) = C`` (the Christoffel factorisation, so that
+``Mdot - 2 C`` is skew-symmetric, 002 eq. (5)), ``gravity(q) = g`` and the linear parametrisation
+``regressor(q, qd, qdd) @ parameters() = tau`` (002 eq. (108)).
+
+Coordinates: ``q`` has one entry per degree of freedom, in the order of :attr:`RobotModel.joint_names`
+(Pinocchio's depth-first order, which for a serial chain is the URDF order from base to tip).
+Revolute joints give an angle [rad], prismatic joints a displacement [m]. URDF ``continuous`` joints
+(Pinocchio stores them as (cos, sin)) are presented as a plain angle too, so ``nq == nv`` always and
+``qd`` is the time derivative of ``q``. Every method takes and returns numpy float arrays and raises a
+``ValueError`` naming the argument when a size is wrong or a value is not finite.
+
+Frames are named as in the URDF (links and joints both give frames; see :attr:`RobotModel.frame_names`);
+``frame=None`` means the robot's end-effector frame. Jacobians and frame accelerations are expressed in
+world-aligned axes at the frame origin, linear rows first (Pinocchio's LOCAL_WORLD_ALIGNED).
+
+References:
+    002_*.txt eqs. (1)-(5) (dynamic model, skew-symmetry), (108) (regressor);
+    001_2ecc37e68e51603c.txt eqs. (7), (14), (15) (the 2R model used as a test oracle).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from rc2_control.robots import load_robot_spec
+
+FloatArray = npt.NDArray[np.float64]
+ArrayLike = npt.ArrayLike
+
+#: Number of dynamic parameters per body in :meth:`RobotModel.parameters`.
+PARAMS_PER_BODY = 10
+
+#: Names of the 10 dynamic parameters of one body, in Pinocchio's order (``Inertia.toDynamicParameters``):
+#: mass [kg], first moments m*c [kg m] and the inertia tensor [kg m^2] about the joint-frame origin
+#: (not about the CoM), all in the joint frame.
+PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+
+
+def _mat(x: Any, rows: int, cols: int) -> FloatArray:
+    """Pinocchio matrix -> (rows, cols) float array (its bindings return a 1-D array when a dimension is 1)."""
+    return np.array(x, dtype=float).reshape(rows, cols)
+
+
+def _vout(x: Any, n: int) -> FloatArray:
+    """Pinocchio vector -> (n,) float array."""
+    return np.array(x, dtype=float).reshape(n)
+
+
+class RobotModel:
+    """Joint-space dynamics, kinematics and regressor of one robot (Pinocchio underneath).
+
+    Build one with :meth:`from_robot` (``RobotModel.from_robot("planar_2r")``) or from a URDF path.
+    The object keeps a Pinocchio ``Model`` and ``Data``; it is not thread-safe (one per thread).
+    Variants for controllers that believe a wrong model come from :meth:`with_payload`,
+    :meth:`with_mass_scale` and :meth:`with_gravity`, which return new models and leave this one alone.
+
+    Attributes:
+        name: robot name (URDF robot name when built from a path).
+        urdf_path: the URDF it was built from.
+        nq: number of joint coordinates (== ``nv``; continuous joints count once, as an angle).
+        nv: number of joint velocities (degrees of freedom).
+        joint_names: names of the moving joints, the order of every q / qd / tau vector.
+        ee_frame: name of the end-effector frame (the default ``frame``).
+        effort_limit: (n,) joint effort limits from the URDF [N m or N].
+        velocity_limit: (n,) joint velocity limits [rad/s or m/s].
+        lower_limit: (n,) lower position limits [rad or m] (``-inf`` for continuous joints).
+        upper_limit: (n,) upper position limits [rad or m] (``+inf`` for continuous joints).
+        frame_names: names of all frames of the model.
+    """
+
+    def __init__(self, urdf_path: str | Path, ee_frame: str | None = None, *, name: str | None = None) -> None:
+        """Load a URDF (fixed base).
+
+        Args:
+            urdf_path: path of the URDF file.
+            ee_frame: end-effector frame name; ``None`` picks ``tip`` if the URDF has it, else the
+                last frame.
+            name: robot name; defaults to the URDF's robot name.
+
+        Raises:
+            ValueError: missing file, unparsable URDF, unknown ``ee_frame`` or an unsupported joint type.
+        """
+        path = Path(urdf_path)
+        if not path.is_file():
+            raise ValueError(f"URDF file not found: {path}")
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (RuntimeError, ValueError) as exc:
+            raise ValueError(f"{path}: Pinocchio cannot load this URDF: {exc}") from exc
+        self._setup(model, path.resolve(), ee_frame, name or str(model.name))
+
+    @classmethod
+    def from_robot(cls, robot: str) -> RobotModel:
+        """Build the model of a robot of ``config/robots`` by name (or of a ``.urdf`` path).
+
+        The end-effector frame comes from the robot's YAML (``ee_frame``).
+
+        Raises:
+            ValueError: unknown robot (``rc2_control.robots.RobotConfigError``) or bad URDF.
+        """
+        if robot.endswith(".urdf"):
+            return cls(robot)
+        spec = load_robot_spec(robot)
+        return cls(spec.urdf_path, spec.ee_frame, name=spec.name)
+
+    # ------------------------------------------------------------------ construction helpers
+    def _setup(self, model: Any, urdf_path: Path, ee_frame: str | None, name: str) -> None:
+        self._model = model
+        self._data = model.createData()
+        self.name = name
+        self.urdf_path = urdf_path
+        self.nv = int(model.nv)
+        self.nq = self.nv
+        self.joint_names: list[str] = [str(n) for n in list(model.names)[1:]]
+        self.frame_names: list[str] = [str(f.name) for f in model.frames]
+        # Map our coordinates (one per dof) to Pinocchio's configuration vector.
+        self._continuous: list[tuple[int, int]] = []  # (idx_q in pin config, idx_v in our q)
+        lower = np.full(self.nv, -np.inf)
+        upper = np.full(self.nv, np.inf)
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            if joint.nq == joint.nv:
+                lower[joint.idx_v:joint.idx_v + joint.nv] = model.lowerPositionLimit[joint.idx_q:joint.idx_q + joint.nq]
+                upper[joint.idx_v:joint.idx_v + joint.nv] = model.upperPositionLimit[joint.idx_q:joint.idx_q + joint.nq]
+            elif joint.nq == 2 and joint.nv == 1:
+                self._continuous.append((int(joint.idx_q), int(joint.idx_v)))
+            else:
+                raise ValueError(
+                    f"{urdf_path}: joint '{model.names[j]}' ({joint.shortname()}) is not supported: "
+                    "only revolute, continuous and prismatic joints"
+                )
+        self._plain = [(int(model.joints[j].idx_q), int(model.joints[j].idx_v))
+                       for j in range(1, model.njoints) if model.joints[j].nq == model.joints[j].nv]
+        self._identity_map = not self._continuous and all(iq == iv for iq, iv in self._plain)
+        self.lower_limit: FloatArray = lower
+        self.upper_limit: FloatArray = upper
+        self.effort_limit: FloatArray = np.array(model.effortLimit, dtype=float).copy()
+        self.velocity_limit: FloatArray = np.array(model.velocityLimit, dtype=float).copy()
+        if ee_frame is None:
+            ee_frame = "tip" if "tip" in self.frame_names else self.frame_names[-1]
+        self.ee_frame = ee_frame
+        self._ee_id = self.frame_id(ee_frame)
+
+    def _derived(self, model: Any) -> RobotModel:
+        new = object.__new__(RobotModel)
+        new._setup(model, self.urdf_path, self.ee_frame, self.name)
+        return new
+
+    def __repr__(self) -> str:
+        return f"RobotModel({self.name!r}, n={self.nv}, joints={self.joint_names}, ee_frame={self.ee_frame!r})"
+
+    # ------------------------------------------------------------------ argument checks
+    def _vec(self, x: ArrayLike, name: str, n: int | None = None) -> FloatArray:
+        n = self.nv if n is None else n
+        arr = np.asarray(x, dtype=float)
+        if arr.shape != (n,):
+            raise ValueError(f"{name}: expected shape ({n},) for {self.name} {self.joint_names}, got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name}: not finite: {arr}")
+        return arr
+
+    def _config(self, q: ArrayLike) -> FloatArray:
+        """Our coordinates q (n,) -> Pinocchio configuration (model.nq,)."""
+        qa = self._vec(q, "q")
+        if self._identity_map:
+            return qa
+        qc = np.zeros(self._model.nq)
+        for iq, iv in self._plain:
+            qc[iq] = qa[iv]
+        for iq, iv in self._continuous:
+            qc[iq] = np.cos(qa[iv])
+            qc[iq + 1] = np.sin(qa[iv])
+        return qc
+
+    def frame_id(self, frame: str | None = None) -> int:
+        """Pinocchio index of a frame given by name (``None`` = end-effector frame).
+
+        Raises:
+            ValueError: unknown frame name (the message lists the known ones).
+        """
+        if frame is None:
+            return self._ee_id if hasattr(self, "_ee_id") else self.frame_id(self.ee_frame)
+        if not self._model.existFrame(frame):
+            raise ValueError(f"unknown frame '{frame}' in {self.name}; frames: {', '.join(self.frame_names)}")
+        return int(self._model.getFrameId(frame))
+
+    # ------------------------------------------------------------------ dynamics
+    def inertia(self, q: ArrayLike) -> FloatArray:
+        """Joint-space inertia matrix M(q), symmetric positive definite.
+
+        Args:
+            q: (n,) joint positions [rad or m].
+
+        Returns:
+            (n, n) M [kg m^2, kg m or kg per entry].
+
+        References:
+            002 eq. (1); Pinocchio CRBA.
+        """
+        M = _mat(pin.crba(self._model, self._data, self._config(q)), self.nv, self.nv)
+        sym: FloatArray = np.triu(M) + np.triu(M, 1).T
+        return sym
+
+    def coriolis(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+        """Coriolis/centrifugal matrix C(q, qd) (Christoffel symbols): Mdot - 2C is skew-symmetric.
+
+        Args:
+            q: (n,) joint positions. qd: (n,) joint velocities [rad/s or m/s].
+
+        Returns:
+            (n, n) C, so that C @ qd is the Coriolis/centrifugal torque [N m or N].
+
+        References:
+            002 eqs. (3)-(5).
+        """
+        v = self._vec(qd, "qd")
+        return _mat(pin.computeCoriolisMatrix(self._model, self._data, self._config(q), v), self.nv, self.nv)
+
+    def inertia_dot(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+        """Time derivative of the inertia matrix along qd, Mdot(q, qd) = C + C^T.
+
+        Args:
+            q: (n,) joint positions. qd: (n,) joint velocities.
+
+        Returns:
+            (n, n) Mdot.
+
+        References:
+            002 eq. (5) (Mdot - 2C skew <=> Mdot = C + C^T).
+        """
+        C = self.coriolis(q, qd)
+        return C + C.T
+
+    def gravity(self, q: ArrayLike) -> FloatArray:
+        """Gravity torque g(q) = dU/dq (the torque that holds the robot still).
+
+        Args:
+            q: (n,) joint positions.
+
+        Returns:
+            (n,) g [N m or N].
+        """
+        return _vout(pin.computeGeneralizedGravity(self._model, self._data, self._config(q)), self.nv)
+
+    def nle(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+        """Non-linear effects n(q, qd) = C(q, qd) qd + g(q).
+
+        Returns:
+            (n,) [N m or N].
+        """
+        v = self._vec(qd, "qd")
+        return _vout(pin.nonLinearEffects(self._model, self._data, self._config(q), v), self.nv)
+
+    def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
+        """Joint torques tau = M qdd + C qd + g (recursive Newton-Euler, no friction).
+
+        Args:
+            q, qd, qdd: (n,) joint positions, velocities, accelerations [rad/s^2 or m/s^2].
+
+        Returns:
+            (n,) tau [N m or N].
+
+        References:
+            002 eq. (1).
+        """
+        v = self._vec(qd, "qd")
+        a = self._vec(qdd, "qdd")
+        return _vout(pin.rnea(self._model, self._data, self._config(q), v, a), self.nv)
+
+    def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> FloatArray:
+        """Joint accelerations qdd = M^-1 (tau - C qd - g) (articulated-body algorithm).
+
+        Args:
+            q, qd: (n,) joint state. tau: (n,) applied joint torques [N m or N] (include friction
+                torque yourself, e.g. ``tau + Friction.torque(qd)``).
+
+        Returns:
+            (n,) qdd.
+        """
+        v = self._vec(qd, "qd")
+        t = self._vec(tau, "tau")
+        return _vout(pin.aba(self._model, self._data, self._config(q), v, t), self.nv)
+
+    def momentum(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
+        """Generalised momentum p = M(q) qd (the quantity a momentum-observer residual tracks).
+
+        Returns:
+            (n,) p [N m s or N s].
+
+        References:
+            002 (collision detection: generalised momentum p = M(q) qd, pdot = tau + C^T qd - g).
+        """
+        return self.inertia(q) @ self._vec(qd, "qd")
+
+    def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float:
+        """Kinetic energy T = 1/2 qd^T M(q) qd [J]."""
+        v = self._vec(qd, "qd")
+        return float(pin.computeKineticEnergy(self._model, self._data, self._config(q), v))
+
+    def potential_energy(self, q: ArrayLike) -> float:
+        """Gravitational potential energy U(q) = -sum m_i g0^T p_ci [J] (zero at world z = 0), g = dU/dq."""
+        return float(pin.computePotentialEnergy(self._model, self._data, self._config(q)))
+
+    # ------------------------------------------------------------------ kinematics
+    def fk(self, q: ArrayLike, frame: str | None = None) -> FloatArray:
+        """Pose of a frame in the world, T_world_frame.
+
+        Args:
+            q: (n,) joint positions.
+            frame: frame name (``None`` = end-effector frame).
+
+        Returns:
+            (4, 4) homogeneous transform [m].
+        """
+        fid = self.frame_id(frame)
+        pin.framesForwardKinematics(self._model, self._data, self._config(q))
+        return np.array(self._data.oMf[fid].homogeneous, dtype=float)
+
+    def jacobian(self, q: ArrayLike, frame: str | None = None) -> FloatArray:
+        """Geometric Jacobian of a frame, world-aligned axes at the frame origin.
+
+        Args:
+            q: (n,) joint positions.
+            frame: frame name (``None`` = end-effector frame).
+
+        Returns:
+            (6, n) J with [v; omega] = J qd: rows 0-2 linear velocity of the frame origin [m/s],
+            rows 3-5 angular velocity [rad/s], both in world axes.
+        """
+        fid = self.frame_id(frame)
+        J = pin.computeFrameJacobian(self._model, self._data, self._config(q), fid, pin.LOCAL_WORLD_ALIGNED)
+        return _mat(J, 6, self.nv)
+
+    def jacobian_dot_qd(self, q: ArrayLike, qd: ArrayLike, frame: str | None = None) -> FloatArray:
+        """The velocity-product term Jdot(q, qd) qd of a frame, as :meth:`jacobian` (world axes).
+
+        It is the frame's acceleration when qdd = 0: xdd = J qdd + Jdot qd.
+
+        Returns:
+            (6,) [m/s^2 (rows 0-2); rad/s^2 (rows 3-5)].
+        """
+        fid = self.frame_id(frame)
+        v = self._vec(qd, "qd")
+        pin.forwardKinematics(self._model, self._data, self._config(q), v, np.zeros(self.nv))
+        acc = pin.getFrameClassicalAcceleration(self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED)
+        return np.concatenate([np.array(acc.linear, dtype=float), np.array(acc.angular, dtype=float)])
+
+    # ------------------------------------------------------------------ linear parametrisation
+    def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
+        """Joint-torque regressor Y(q, qd, qdd) with Y @ parameters() == inverse_dynamics(q, qd, qdd).
+
+        Args:
+            q, qd, qdd: (n,) joint positions, velocities, accelerations.
+
+        Returns:
+            (n, 10 * n_bodies) Y; column block i belongs to the body moved by joint i (links attached by
+            fixed joints are merged into it), columns in :data:`PARAMETER_NAMES` order.
+
+        References:
+            002 eq. (108); Pinocchio computeJointTorqueRegressor.
+        """
+        v = self._vec(qd, "qd")
+        a = self._vec(qdd, "qdd")
+        Y = pin.computeJointTorqueRegressor(self._model, self._data, self._config(q), v, a)
+        return _mat(Y, self.nv, PARAMS_PER_BODY * (self._model.njoints - 1))
+
+    def parameters(self) -> FloatArray:
+        """Dynamic parameters matching :meth:`regressor`.
+
+        Returns:
+            (10 * n_bodies,) for each body moved by a joint (in :attr:`joint_names` order):
+            [m, m c_x, m c_y, m c_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz] in that joint's frame, the inertia
+            taken about the joint-frame origin [kg, kg m, kg m^2].
+        """
+        inertias = self._model.inertias
+        return np.concatenate([_vout(inertias[j].toDynamicParameters(), PARAMS_PER_BODY)
+                               for j in range(1, self._model.njoints)])
+
+    def link_masses(self) -> FloatArray:
+        """(n_bodies,) mass of each body moved by a joint [kg] (fixed-joint links merged in)."""
+        return np.array([float(self._model.inertias[j].mass) for j in range(1, self._model.njoints)])
+
+    # ------------------------------------------------------------------ altered models
+    def with_payload(self, mass: float, frame: str | None = None, com: Sequence[float] = (0.0, 0.0, 0.0)) -> RobotModel:
+        """A new model with a point-mass payload rigidly attached to a frame.
+
+        Args:
+            mass: payload mass [kg], >= 0.
+            frame: frame it is attached to (``None`` = end-effector frame).
+            com: (3,) payload position in that frame [m].
+
+        Returns:
+            A new :class:`RobotModel`; this one is unchanged.
+
+        Raises:
+            ValueError: negative or non-finite mass, unknown frame, com not a 3-vector.
+        """
+        if not np.isfinite(mass) or mass < 0:
+            raise ValueError(f"payload mass must be finite and >= 0, got {mass}")
+        c = self._vec(com, "com", 3)
+        fid = self.frame_id(frame)
+        model = self._model.copy()
+        f = model.frames[fid]
+        c_joint = f.placement.act(c)
+        joint = int(f.parentJoint)
+        if joint == 0:
+            raise ValueError(f"frame '{model.frames[fid].name}' is fixed to the world: a payload there has no effect")
+        model.inertias[joint] = model.inertias[joint] + pin.Inertia(float(mass), c_joint, np.zeros((3, 3)))
+        return self._derived(model)
+
+    def with_mass_scale(self, scale: float | Sequence[float]) -> RobotModel:
+        """A new model whose body masses and inertias are multiplied by a factor (CoMs unchanged).
+
+        Args:
+            scale: one factor for all bodies, or one per body (``n_bodies`` = number of moving joints,
+                body i is the one moved by joint i), each > 0.
+
+        Returns:
+            A new :class:`RobotModel`; this one is unchanged.
+
+        Raises:
+            ValueError: wrong number of factors or a factor <= 0.
+        """
+        nb = self._model.njoints - 1
+        if np.ndim(scale) == 0:
+            s = np.full(nb, float(scale))  # type: ignore[arg-type]
+        else:
+            s = self._vec(scale, "scale", nb)
+        if not np.all(np.isfinite(s)) or np.any(s <= 0):
+            raise ValueError(f"mass scale must be finite and > 0, got {scale}")
+        model = self._model.copy()
+        for j in range(1, model.njoints):
+            old = model.inertias[j]
+            k = float(s[j - 1])
+            model.inertias[j] = pin.Inertia(old.mass * k, np.array(old.lever), np.array(old.inertia) * k)
+        return self._derived(model)
+
+    def with_gravity(self, gravity: Sequence[float]) -> RobotModel:
+        """A new model with another gravity vector (world frame, default (0, 0, -9.81)) [m/s^2]."""
+        g = self._vec(gravity, "gravity", 3)
+        model = self._model.copy()
+        model.gravity = pin.Motion(g, np.zeros(3))
+        return self._derived(model)
+
+    @property
+    def gravity_vector(self) -> FloatArray:
+        """(3,) the model's gravity acceleration in the world frame [m/s^2]."""
+        return np.array(self._model.gravity.linear, dtype=float)
