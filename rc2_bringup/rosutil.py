@@ -16,6 +16,7 @@ import rclpy
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -90,10 +91,15 @@ def _descriptor(f: dataclasses.Field[Any]) -> ParameterDescriptor:
     return d
 
 
-def _ros_default(value: Any) -> Any:
+_EMPTY_ARRAY_TYPES = {"str": Parameter.Type.STRING_ARRAY, "int": Parameter.Type.INTEGER_ARRAY,
+                      "bool": Parameter.Type.BOOL_ARRAY}
+
+
+def _ros_default(value: Any, annotation: Any = "") -> Any:
     if isinstance(value, tuple):
-        if not value:
-            return Parameter.Type.DOUBLE_ARRAY  # empty list: declare as double array
+        if not value:  # empty list: declare typed by the field's element type (tuple[str, ...] -> string array)
+            element = str(annotation).replace(" ", "").removeprefix("tuple[").split(",")[0].split("]")[0]
+            return _EMPTY_ARRAY_TYPES.get(element, Parameter.Type.DOUBLE_ARRAY)
         return list(value)
     return value
 
@@ -111,8 +117,11 @@ def declare_params(node: Node, cls: type[Any], prefix: str = "") -> Any:
             raise TypeError(f"parameter field '{f.name}' of {cls.__name__} needs a default")
         default = f.default
         try:
-            node.declare_parameter(name, _ros_default(default), _descriptor(f))
-            value = node.get_parameter(name).value
+            node.declare_parameter(name, _ros_default(default, f.type), _descriptor(f))
+            try:
+                value = node.get_parameter(name).value
+            except ParameterUninitializedException:  # empty-list default and no override
+                value = default
         except Exception as exc:  # rclpy raises several types for bad overrides
             raise ParameterError(f"node '{node.get_name()}': parameter '{name}': {exc}") from exc
         if isinstance(default, tuple):
