@@ -4,11 +4,11 @@ A :class:`RobotModel` is built from a robot's URDF (by robot name through
 :func:`rc2_control.robots.load_robot_spec`, or from a URDF path) and speaks the course's names for the
 joint-space dynamics
 
-    M(q) qdd + C(q, qd) qd + g(q) = tau                                    (002 eq. (1))
+    M(q) qdd + C(q, qd) qd + g(q) = tau                                    (002 eq. (31))
 
 with ``inertia(q) = M``, ``coriolis(q, qd) = C`` (the Christoffel factorisation, so that
-``Mdot - 2 C`` is skew-symmetric, 002 eq. (5)), ``gravity(q) = g`` and the linear parametrisation
-``regressor(q, qd, qdd) @ parameters() = tau`` (002 eq. (108)).
+``Mdot - 2 C`` is skew-symmetric, 002 eqs. (35)-(36) and section 5.9), ``gravity(q) = g`` (002 eq. (44))
+and the linear parametrisation ``regressor(q, qd, qdd) @ parameters() = tau`` (002 eq. (52)).
 
 Coordinates: ``q`` has one entry per degree of freedom, in the order of :attr:`RobotModel.joint_names`
 (Pinocchio's depth-first order, which for a serial chain is the URDF order from base to tip).
@@ -22,7 +22,9 @@ Frames are named as in the URDF (links and joints both give frames; see :attr:`R
 world-aligned axes at the frame origin, linear rows first (Pinocchio's LOCAL_WORLD_ALIGNED).
 
 References:
-    002_*.txt eqs. (1)-(5) (dynamic model, skew-symmetry), (108) (regressor);
+    002_115a9099085e86c9.txt eqs. (31) (dynamic model), (32)/(38) (kinetic energy), (35)-(36) and section 5.9
+    (Christoffel symbols, skew-symmetry), (41)-(44) (potential energy, gravity), (52) (regressor),
+    (175) (generalised momentum);
     001_2ecc37e68e51603c.txt eqs. (7), (14), (15) (the 2R model used as a test oracle).
 """
 
@@ -209,7 +211,7 @@ class RobotModel:
             (n, n) M [kg m^2, kg m or kg per entry].
 
         References:
-            002 eq. (1); Pinocchio CRBA.
+            002 eqs. (31)-(32) and section 5.3.1 (properties); Pinocchio CRBA.
         """
         M = _mat(pin.crba(self._model, self._data, self._config(q)), self.nv, self.nv)
         sym: FloatArray = np.triu(M) + np.triu(M, 1).T
@@ -225,7 +227,7 @@ class RobotModel:
             (n, n) C, so that C @ qd is the Coriolis/centrifugal torque [N m or N].
 
         References:
-            002 eqs. (3)-(5).
+            002 eqs. (35)-(36) (Christoffel symbols) and section 5.9 (skew-symmetry).
         """
         v = self._vec(qd, "qd")
         return _mat(pin.computeCoriolisMatrix(self._model, self._data, self._config(q), v), self.nv, self.nv)
@@ -240,13 +242,13 @@ class RobotModel:
             (n, n) Mdot.
 
         References:
-            002 eq. (5) (Mdot - 2C skew <=> Mdot = C + C^T).
+            002 section 5.9 (Mdot - 2C skew <=> Mdot = C + C^T).
         """
         C = self.coriolis(q, qd)
         return C + C.T
 
     def gravity(self, q: ArrayLike) -> FloatArray:
-        """Gravity torque g(q) = dU/dq (the torque that holds the robot still).
+        """Gravity torque g(q) = dU/dq (the torque that holds the robot still), 002 eq. (44).
 
         Args:
             q: (n,) joint positions.
@@ -275,7 +277,7 @@ class RobotModel:
             (n,) tau [N m or N].
 
         References:
-            002 eq. (1).
+            002 eq. (31).
         """
         v = self._vec(qd, "qd")
         a = self._vec(qdd, "qdd")
@@ -302,17 +304,17 @@ class RobotModel:
             (n,) p [N m s or N s].
 
         References:
-            002 (collision detection: generalised momentum p = M(q) qd, pdot = tau + C^T qd - g).
+            002 eqs. (175)-(177) (generalised momentum and its dynamics, used by the residual (178)).
         """
         return self.inertia(q) @ self._vec(qd, "qd")
 
     def kinetic_energy(self, q: ArrayLike, qd: ArrayLike) -> float:
-        """Kinetic energy T = 1/2 qd^T M(q) qd [J]."""
+        """Kinetic energy T = 1/2 qd^T M(q) qd [J] (002 eq. (38))."""
         v = self._vec(qd, "qd")
         return float(pin.computeKineticEnergy(self._model, self._data, self._config(q), v))
 
     def potential_energy(self, q: ArrayLike) -> float:
-        """Gravitational potential energy U(q) = -sum m_i g0^T p_ci [J] (zero at world z = 0), g = dU/dq."""
+        """Gravitational potential energy U(q) = -sum m_i g0^T p_ci [J] (zero at world z = 0), 002 eqs. (41), (43)."""
         return float(pin.computePotentialEnergy(self._model, self._data, self._config(q)))
 
     # ------------------------------------------------------------------ kinematics
@@ -371,7 +373,7 @@ class RobotModel:
             fixed joints are merged into it), columns in :data:`PARAMETER_NAMES` order.
 
         References:
-            002 eq. (108); Pinocchio computeJointTorqueRegressor.
+            002 eqs. (50)-(52); Pinocchio computeJointTorqueRegressor.
         """
         v = self._vec(qd, "qd")
         a = self._vec(qdd, "qdd")
