@@ -1,0 +1,499 @@
+"""``controller`` node: answers every /joint_states with a /joint_commands from a control law.
+
+Thin wrapper: parameters -> a law of ``rc2_control.laws.LAWS`` built on the believed model; each
+state message -> reference at its stamp (set-point, interpolated trajectory, Cartesian target) ->
+``law.step`` -> effort clamp -> /joint_commands with the same stamp (lockstep). Also publishes
+``controller/reference`` (position/velocity = desired q, qd; effort = model feed-forward torque),
+``controller/ee_pose`` for Cartesian laws and /diagnostics.
+
+Topics in: /joint_states (STATE_QOS), /joint_trajectory (JointTrajectory, LATCHED_QOS),
+/cartesian_trajectory (MultiDOFJointTrajectory, LATCHED_QOS), controller/setpoint (JointState
+positions), controller/pose_setpoint (PoseStamped), /collision/detected (Bool, LATCHED_QOS),
+/collision/residual (JointState, effort = r).
+
+References:
+    002 sections 10-15 (laws), docs/architecture.md (lockstep, bad input).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+from rc2_bringup import rosutil
+from rc2_control.laws import LAWS, Law, Reference, clamp, make_law
+from rc2_control.model import RobotModel
+from rc2_control.params import param
+from rc2_control.robots import load_robot_spec
+from rc2_control.trajectory import Trajectory, TrajectoryError, order_joints, per_joint_tolerance, violated
+
+REACTIONS = ("none", "hold", "float", "reflex")
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Top-level parameters of the controller node (gains: ``gains.*``, model: ``model.*``, ``setpoint.*``)."""
+
+    robot: str = param("planar_2r", "robot name in config/robots (or a .urdf path)")
+    law: str = param("gravity_compensation", "control law name (rc2_control.laws.LAWS)")
+    wait_for_trajectory: bool = param(False, "answer no state until a trajectory has arrived (deterministic runs)")
+    reaction: str = param("none", "reaction when /collision/detected becomes true", choices=REACTIONS)
+    path_tolerance: tuple[float, ...] = param((), "max |q - q_ref| while tracking, per joint [rad] (() or 0 = none)",
+                                              low=0.0)
+    goal_tolerance: tuple[float, ...] = param((), "max |q - q_goal| at goal time, per joint [rad] (() = none)",
+                                              low=0.0)
+    goal_time_tolerance_s: float = param(1.0, "time after the trajectory end to meet goal_tolerance [s]", low=0.0)
+    clamp_effort: bool = param(True, "clamp torques to the URDF effort limits")
+    hold_kp: tuple[float, ...] = param((100.0,), "Kp of the hold/abort PD + gravity law [N m/rad]", low=0.0)
+    hold_kd: tuple[float, ...] = param((20.0,), "Kd of the hold/abort PD + gravity law [N m s/rad]", low=0.0)
+    reflex_gain: float = param(1.0, "reflex reaction: gain on the residual, tau = g + k_r r - Kd qd", low=0.0)
+    publish_reference: bool = param(True, "publish controller/reference every step")
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """The model the controller believes (``model.*``)."""
+
+    mass_scale: tuple[float, ...] = param((1.0,), "believed mass scale: one factor or one per link", low=1e-6)
+    payload_mass: float = param(0.0, "believed payload at the end-effector frame [kg]", low=0.0)
+    viscous_friction: tuple[float, ...] = param((), "believed viscous friction per joint (() = robot YAML)",
+                                                low=0.0)
+
+
+@dataclass(frozen=True)
+class SetpointParams:
+    """Initial set-points (``setpoint.*``): empty = hold the first measured position."""
+
+    position: tuple[float, ...] = param((), "joint set-point [rad] (() = first measured position)")
+    pose: tuple[float, ...] = param((), "end-effector position set-point xyz in world [m] (() = first measured)")
+
+
+def believed_model(robot: str, p: ModelParams) -> RobotModel:
+    """RobotModel.from_robot(robot).with_mass_scale(...).with_payload(...)."""
+    model = RobotModel.from_robot(robot)
+    scale = p.mass_scale
+    if len(scale) != 1 or scale[0] != 1.0:
+        model = model.with_mass_scale(scale[0] if len(scale) == 1 else scale)
+    if p.payload_mass > 0:
+        model = model.with_payload(p.payload_mass)
+    return model
+
+
+class ControllerNode(Node):
+    """The controller node (see module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("controller", **kwargs)
+        self.p: ControllerParams = rosutil.declare_params(self, ControllerParams)
+        self.mp: ModelParams = rosutil.declare_params(self, ModelParams, "model.")
+        self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.")
+        if self.p.law not in LAWS:
+            raise rosutil.ParameterError(
+                f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
+        law_cls = LAWS[self.p.law]
+        self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.")
+        try:
+            spec = load_robot_spec(self.p.robot) if not self.p.robot.endswith(".urdf") else None
+            self.model = believed_model(self.p.robot, self.mp)
+            self.law: Law = make_law(self.p.law, self.model, self.gains)
+            self.n = self.model.nv
+            fv = self.mp.viscous_friction or (spec.viscous_friction if spec else ())
+            friction = np.zeros(self.n) if not fv else np.asarray(fv if len(fv) == self.n else fv * self.n, float)
+            if friction.shape != (self.n,):
+                raise ValueError(f"model.viscous_friction: expected {self.n} values, got {len(fv)}")
+            self.law.set_friction(friction)
+            self.path_tol = per_joint_tolerance(self.p.path_tolerance, self.n, "path_tolerance")
+            self.goal_tol = per_joint_tolerance(self.p.goal_tolerance, self.n, "goal_tolerance")
+            hold_gains = LAWS["pd_gravity"].Gains(kp=self.p.hold_kp, kd=self.p.hold_kd)
+            self.hold_law = make_law("pd_gravity", self.model, hold_gains)
+            self.float_law = make_law("gravity_compensation", self.model)
+            self.reflex_law = make_law("reflex", self.model,
+                                       LAWS["reflex"].Gains(k_r=(self.p.reflex_gain,), kd=self.p.hold_kd))
+            for extra in (self.hold_law, self.float_law, self.reflex_law):
+                extra.set_friction(friction)
+            if self.sp.position and len(self.sp.position) != self.n:
+                raise ValueError(f"setpoint.position: expected {self.n} values, got {len(self.sp.position)}")
+            if self.sp.pose and len(self.sp.pose) != 3:
+                raise ValueError(f"setpoint.pose: expected 3 values (x, y, z), got {len(self.sp.pose)}")
+        except (ValueError, TypeError) as exc:
+            raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
+
+        self.joint_names = list(self.model.joint_names)
+        self.effort_limit = np.asarray(self.model.effort_limit, dtype=float)
+        self.velocity_limit = np.asarray(self.model.velocity_limit, dtype=float)
+        self.mode = self.law.command_mode
+        self.ref = Reference(self.n)
+        if self.law.cartesian:
+            self.ref.x = np.zeros(3)
+        self.active_law: Law = self.law
+        self.state = "waiting"  # waiting | running | holding | aborted | reacting
+        self.initialised = False
+        self.traj: Trajectory | None = None
+        self.traj_pending: tuple[str, Any] | None = None  # (msg kind, msg) waiting for the next state
+        self.cart_traj: Trajectory | None = None
+        self.collision = False
+        self.residual = np.zeros(self.n)
+        self.index: list[int] | None = None
+        self._index_names: tuple[str, ...] = ()
+        self.q = np.zeros(self.n)
+        self.qd = np.zeros(self.n)
+        self.u = np.zeros(self.n)
+        self.n_clamped_steps = 0
+        self.n_rejected = 0
+        self.n_answered = 0
+        self.throttle = rosutil.Throttle(2.0)
+
+        self.log = self.get_logger()  # type: ignore[no-untyped-call]
+        self.diag = rosutil.Diagnostics(self, hardware_id=self.model.name)
+        self.diag.update(law=self.p.law, command_mode=self.mode, reaction=self.p.reaction)
+        self.cmd_pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
+        self.ref_pub = self.create_publisher(JointState, "controller/reference", rosutil.STATE_QOS)
+        self.pose_pub = self.create_publisher(PoseStamped, "controller/ee_pose", 10)
+        self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
+        self.create_subscription(JointTrajectory, "/joint_trajectory", self.on_trajectory, rosutil.LATCHED_QOS)
+        self.create_subscription(MultiDOFJointTrajectory, "/cartesian_trajectory", self.on_cartesian_trajectory,
+                                 rosutil.LATCHED_QOS)
+        self.create_subscription(JointState, "controller/setpoint", self.on_setpoint, 10)
+        self.create_subscription(PoseStamped, "controller/pose_setpoint", self.on_pose_setpoint, 10)
+        self.create_subscription(Bool, "/collision/detected", self.on_collision, rosutil.LATCHED_QOS)
+        self.create_subscription(JointState, "/collision/residual", self.on_residual, rosutil.STATE_QOS)
+        # preallocated messages (the per-step path allocates as little as it can)
+        self.cmd = JointState()
+        self.cmd.name = self.joint_names
+        self.ref_msg = JointState()
+        self.ref_msg.name = self.joint_names
+        self.log.info(
+            f"controller: robot {self.model.name}, law {self.p.law} ({self.mode}), reaction {self.p.reaction}")
+
+    # ------------------------------------------------------------------ helpers
+    def reject(self, key: str, text: str, t_s: float = 0.0) -> None:
+        """Throttled error log + diagnostics entry for a rejected message (the node carries on)."""
+        self.n_rejected += 1
+        if self.throttle(key):
+            self.log.error(f"{text} (rejected; {self.throttle.counts[key]} so far)")
+        self.diag.update(rejected=self.n_rejected, last_rejected=text)
+        self.diag.set("warn", f"rejected input: {key}", t_s)
+
+    def _map_state(self, msg: JointState) -> bool:
+        names = tuple(msg.name)
+        if names != self._index_names:
+            try:
+                self.index = order_joints(names, self.joint_names) if names else None
+            except TrajectoryError as exc:
+                self.index = None
+                self._index_names = ()
+                self.reject("state_names", f"/joint_states: {exc}")
+                return False
+            if not names and len(msg.position) != self.n:
+                return False
+            self._index_names = names
+        idx = self.index
+        pos, vel = msg.position, msg.velocity
+        if len(pos) != self.n or len(vel) != self.n:
+            self.reject("state_size", f"/joint_states: expected {self.n} positions and velocities, "
+                        f"got {len(pos)} and {len(vel)}")
+            return False
+        if idx is None:
+            self.q[:] = pos
+            self.qd[:] = vel
+        else:
+            for i, k in enumerate(idx):
+                self.q[i] = pos[k]
+                self.qd[i] = vel[k]
+        if not (np.isfinite(self.q).all() and np.isfinite(self.qd).all()):
+            self.reject("state_nan", "/joint_states: NaN or inf in position/velocity")
+            return False
+        return True
+
+    def _initialise(self, t: float) -> None:
+        q0 = np.asarray(self.sp.position, dtype=float) if self.sp.position else self.q.copy()
+        self.ref.set_joint(q0)
+        if self.ref.x is not None:
+            self.ref.x[:] = self.sp.pose if self.sp.pose else self.model.fk(self.q)[:3, 3]
+        self.initialised = True
+        self.state = "running"
+        self.diag.set("ok", "running", t)
+
+    def _switch(self, law: Law, state: str, t: float, why: str) -> None:
+        if self.active_law is not law:
+            law.reset()
+        self.active_law = law
+        self.state = state
+        self.diag.set("warn" if state != "running" else "ok", why, t)
+        self.log.warning(f"t = {t:.3f} s: {why}")
+
+    def _hold_here(self, t: float, why: str, state: str = "aborted") -> None:
+        self.traj = None
+        self.cart_traj = None
+        self.ref.set_joint(self.q)
+        self.ref.tau_ff = None
+        if self.mode == "velocity":
+            self.active_law = self.law
+            self.state = state
+            self.diag.set("warn", why, t)
+            self.log.warning(f"t = {t:.3f} s: {why}")
+            return
+        self._switch(self.hold_law, state, t, why)
+
+    # ------------------------------------------------------------------ callbacks
+    def on_state(self, msg: JointState) -> None:
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        if not self._map_state(msg):
+            return
+        if not self.initialised:
+            self._initialise(t)
+        if self.traj_pending is not None:
+            kind, tmsg = self.traj_pending
+            self.traj_pending = None
+            self._start_trajectory(kind, tmsg, t)
+        if self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and self.state == "running":
+            return
+        self._update_reference(t)
+        self.diag.tick(t)
+        try:
+            u = self.active_law.step(t, self.q, self.qd, self.ref)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+            self.reject("law", f"law {self.active_law.name} failed: {exc}", t)
+            u = self.hold_law.step(t, self.q, self.qd, self.ref) if self.mode == "torque" else np.zeros(self.n)
+        if not np.isfinite(u).all():
+            self.reject("law_nan", f"law {self.active_law.name} produced a non-finite command; sending hold", t)
+            self.ref.set_joint(self.q)
+            u = self.hold_law.step(t, self.q, self.qd, self.ref) if self.mode == "torque" else np.zeros(self.n)
+        limit = self.effort_limit if self.mode == "torque" else self.velocity_limit
+        if self.p.clamp_effort:
+            _, n_clamped = clamp(u, limit, out=self.u)
+            if n_clamped:
+                self.n_clamped_steps += 1
+                self.diag.update(clamped_steps=self.n_clamped_steps)
+                if self.n_clamped_steps == 1 or self.throttle("clamp"):
+                    self.diag.set("warn", "command clamped to limits", t)
+        else:
+            self.u[:] = u
+        cmd = self.cmd
+        cmd.header.stamp = msg.header.stamp
+        if self.mode == "torque":
+            cmd.effort = self.u.tolist()
+        else:
+            cmd.velocity = self.u.tolist()
+        self.cmd_pub.publish(cmd)
+        self.n_answered += 1
+        if self.p.publish_reference:
+            r = self.ref_msg
+            r.header.stamp = msg.header.stamp
+            r.position = self.ref.q.tolist()
+            r.velocity = self.ref.qd.tolist()
+            r.effort = self.active_law.feedforward.tolist()
+            self.ref_pub.publish(r)
+        if self.law.cartesian:
+            self._publish_pose(msg)
+
+    def _publish_pose(self, msg: JointState) -> None:
+        T = self.model.fk(self.q)
+        pose = PoseStamped()
+        pose.header.stamp = msg.header.stamp
+        pose.header.frame_id = "world"
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in T[:3, 3])
+        qw, qx, qy, qz = _rot_to_quat(T[:3, :3])
+        pose.pose.orientation.w, pose.pose.orientation.x = qw, qx
+        pose.pose.orientation.y, pose.pose.orientation.z = qy, qz
+        self.pose_pub.publish(pose)
+
+    def _update_reference(self, t: float) -> None:
+        ref = self.ref
+        if self.state == "running" and self.traj is not None:
+            self.traj.sample(t, ref.q, ref.qd, ref.qdd)
+            j = violated(ref.q - self.q, self.path_tol)
+            if j >= 0 and t <= self.traj.end_time:
+                self._hold_here(t, f"path tolerance violated on {self.joint_names[j]}: "
+                                f"|e| = {abs(ref.q[j] - self.q[j]):.4g} > {self.path_tol[j]:.4g}; holding")
+                return
+            if t > self.traj.end_time + self.p.goal_time_tolerance_s and np.isfinite(self.goal_tol).any():
+                j = violated(self.traj.final_position - self.q, self.goal_tol)
+                if j >= 0:
+                    self._hold_here(t, f"goal tolerance violated on {self.joint_names[j]}: |e| = "
+                                    f"{abs(self.traj.final_position[j] - self.q[j]):.4g} > {self.goal_tol[j]:.4g}")
+                    return
+        if self.state == "running" and self.cart_traj is not None and ref.x is not None:
+            self.cart_traj.sample(t, ref.x, ref.xd, ref.xdd)
+        if self.state == "reacting":
+            ref.residual[:] = self.residual
+
+    def _start_trajectory(self, kind: str, msg: Any, t: float) -> None:
+        try:
+            if kind == "joint":
+                self.traj = joint_trajectory_from_msg(msg, self.joint_names, t, self.q, self.qd)
+                self.diag.update(trajectory_points=len(msg.points), trajectory_kind=self.traj.kind)
+            else:
+                if self.ref.x is None:
+                    raise TrajectoryError(f"law {self.p.law} is not Cartesian; /cartesian_trajectory ignored")
+                x0 = self.model.fk(self.q)[:3, 3]
+                xd0 = (self.model.jacobian(self.q)[:3] @ self.qd)
+                self.cart_traj = cartesian_trajectory_from_msg(msg, t, x0, xd0)
+        except TrajectoryError as exc:
+            self.reject("trajectory", f"{kind} trajectory rejected: {exc}", t)
+            return
+        if self.state in ("aborted", "holding"):
+            self.active_law = self.law
+            self.law.reset()
+        if self.state != "reacting":
+            self.state = "running"
+        self.diag.set("ok", f"following a {kind} trajectory", t)
+
+    def on_trajectory(self, msg: JointTrajectory) -> None:
+        self.traj_pending = ("joint", msg)
+
+    def on_cartesian_trajectory(self, msg: MultiDOFJointTrajectory) -> None:
+        self.traj_pending = ("cartesian", msg)
+
+    def on_setpoint(self, msg: JointState) -> None:
+        try:
+            idx = order_joints(list(msg.name), self.joint_names) if msg.name else list(range(self.n))
+            pos = np.asarray(msg.position, dtype=float)
+            if pos.shape != (self.n,) or not np.isfinite(pos).all():
+                raise TrajectoryError(f"expected {self.n} finite positions, got {list(msg.position)}")
+        except TrajectoryError as exc:
+            self.reject("setpoint", f"controller/setpoint rejected: {exc}")
+            return
+        self.traj = None
+        self.ref.set_joint(pos[idx])
+        if self.state in ("aborted", "holding"):
+            self.active_law = self.law
+            self.state = "running"
+
+    def on_pose_setpoint(self, msg: PoseStamped) -> None:
+        p = msg.pose.position
+        x = np.array([p.x, p.y, p.z])
+        if self.ref.x is None or not np.isfinite(x).all():
+            self.reject("pose_setpoint", "controller/pose_setpoint rejected: "
+                        + ("non-finite position" if self.ref.x is not None else f"law {self.p.law} is not Cartesian"))
+            return
+        self.cart_traj = None
+        self.ref.x[:] = x
+        self.ref.xd.fill(0.0)
+        self.ref.xdd.fill(0.0)
+
+    def on_collision(self, msg: Bool) -> None:
+        detected = bool(msg.data)
+        if detected == self.collision:
+            return
+        self.collision = detected
+        if not detected or self.p.reaction == "none" or not self.initialised:
+            return
+        t = rosutil.stamp_to_s(self.cmd.header.stamp)
+        if self.p.reaction == "hold":
+            self._hold_here(t, "collision detected: holding position", state="reacting")
+        elif self.p.reaction == "float":
+            self.traj = None
+            self._switch(self.float_law, "reacting", t, "collision detected: floating (gravity compensation)")
+        elif self.p.reaction == "reflex":
+            self.traj = None
+            self.ref.residual[:] = self.residual
+            self._switch(self.reflex_law, "reacting", t, "collision detected: reflex along the residual")
+
+    def on_residual(self, msg: JointState) -> None:
+        r = np.asarray(msg.effort, dtype=float)
+        if r.shape != (self.n,) or not np.isfinite(r).all():
+            self.reject("residual", f"/collision/residual: expected {self.n} finite efforts, got {len(msg.effort)}")
+            return
+        self.residual[:] = r
+
+
+def joint_trajectory_from_msg(msg: JointTrajectory, robot_joints: list[str], t_now: float,
+                              q_now: np.ndarray, qd_now: np.ndarray) -> Trajectory:
+    """trajectory_msgs/JointTrajectory -> Trajectory in the robot's joint order.
+
+    header.stamp is the absolute start time (0 = start now, at ``t_now``).
+
+    Raises:
+        TrajectoryError: unknown/missing joints, mismatched arrays, bad times.
+    """
+    if not msg.points:
+        raise TrajectoryError("trajectory has no points")
+    idx = order_joints(list(msg.joint_names), robot_joints)
+    m, k = len(msg.points), len(msg.joint_names)
+    times = [pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec for pt in msg.points]
+    arrays: dict[str, np.ndarray | None] = {}
+    for field in ("positions", "velocities", "accelerations"):
+        lens = {len(getattr(pt, field)) for pt in msg.points}
+        if lens == {0}:
+            arrays[field] = None
+            continue
+        if lens != {k}:
+            bad = next(i for i, pt in enumerate(msg.points) if len(getattr(pt, field)) != k)
+            raise TrajectoryError(f"point {bad}: {len(getattr(msg.points[bad], field))} {field} for {k} joints")
+        arrays[field] = np.array([list(getattr(pt, field)) for pt in msg.points], dtype=float).reshape(m, k)[:, idx]
+    if arrays["positions"] is None:
+        raise TrajectoryError("trajectory points have no positions")
+    start = rosutil.stamp_to_s(msg.header.stamp)
+    start = t_now if start == 0.0 else start
+    return Trajectory(times, arrays["positions"], arrays["velocities"], arrays["accelerations"], start_time=start,
+                      start_state=(q_now, qd_now))
+
+
+def cartesian_trajectory_from_msg(msg: MultiDOFJointTrajectory, t_now: float, x_now: np.ndarray,
+                                  xd_now: np.ndarray) -> Trajectory:
+    """MultiDOFJointTrajectory (first transform of each point = end-effector position) -> Trajectory (3 coords)."""
+    if not msg.points:
+        raise TrajectoryError("Cartesian trajectory has no points")
+    times, pos, vel, acc = [], [], [], []
+    for i, pt in enumerate(msg.points):
+        if len(pt.transforms) != 1:
+            raise TrajectoryError(f"point {i}: expected exactly one transform (the end effector), "
+                                  f"got {len(pt.transforms)}")
+        times.append(pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec)
+        tr = pt.transforms[0].translation
+        pos.append((tr.x, tr.y, tr.z))
+        if len(pt.velocities) == 1:
+            v = pt.velocities[0].linear
+            vel.append((v.x, v.y, v.z))
+        if len(pt.accelerations) == 1:
+            a = pt.accelerations[0].linear
+            acc.append((a.x, a.y, a.z))
+    m = len(times)
+    if vel and len(vel) != m:
+        raise TrajectoryError("velocities given for some points only")
+    if acc and len(acc) != m:
+        raise TrajectoryError("accelerations given for some points only")
+    start = rosutil.stamp_to_s(msg.header.stamp)
+    start = t_now if start == 0.0 else start
+    return Trajectory(times, pos, vel or None, acc or None, start_time=start, start_state=(x_now, xd_now))
+
+
+def _rot_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Rotation matrix -> unit quaternion (w, x, y, z)."""
+    tr = float(R[0, 0] + R[1, 1] + R[2, 2])
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        return 0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s
+    i = int(np.argmax([R[0, 0], R[1, 1], R[2, 2]]))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-12))
+    v = [0.0, 0.0, 0.0]
+    v[i] = 0.25 * s
+    v[j] = (R[j, i] + R[i, j]) / s
+    v[k] = (R[k, i] + R[i, k]) / s
+    return (R[k, j] - R[j, k]) / s, v[0], v[1], v[2]
+
+
+def all_param_classes(law: str) -> list[tuple[str, type]]:
+    """(prefix, dataclass) pairs the node declares for a given law (for config validation)."""
+    return [("", ControllerParams), ("model.", ModelParams), ("setpoint.", SetpointParams),
+            ("gains.", LAWS[law].Gains)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    return rosutil.run_node(ControllerNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+

@@ -1,0 +1,236 @@
+"""The controller node in-process: lockstep answers, reference topic, bad input, saturation, trajectories.
+
+A private rclpy context with the controller and a small "fake sim" node spinning in an executor
+thread; every wait is bounded. ROS_DOMAIN_ID 30 (control range 30-34), localhost discovery.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Callable, Iterator
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("RC2_TEST_DOMAIN_CONTROL", "30")
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from rc2_bringup import rosutil
+from rc2_control.model import RobotModel
+from rc2_control.nodes.controller_node import ControllerNode
+
+WAIT_S = 10.0  # generous bound for discovery + one reply on a loaded 2-core machine
+G_TOL = 1e-9  # the node publishes float64 torques computed by the same model: exact up to rounding
+JOINTS = ["joint1", "joint2"]
+
+
+def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.005) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(period)
+    return cond()
+
+
+class FakeSim(Node):
+    """Publishes states on demand, collects /joint_commands and controller/reference."""
+
+    def __init__(self, context: Context) -> None:
+        super().__init__("fake_sim", context=context)
+        self.pub = self.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
+        self.traj_pub = self.create_publisher(JointTrajectory, "/joint_trajectory", rosutil.LATCHED_QOS)
+        self.coll_pub = self.create_publisher(Bool, "/collision/detected", rosutil.LATCHED_QOS)
+        self.res_pub = self.create_publisher(JointState, "/collision/residual", rosutil.STATE_QOS)
+        self.cmds: list[JointState] = []
+        self.refs: list[JointState] = []
+        self.create_subscription(JointState, "/joint_commands", self.cmds.append, rosutil.STATE_QOS)
+        self.create_subscription(JointState, "controller/reference", self.refs.append, rosutil.STATE_QOS)
+
+    def send(self, t: float, q, qd, names=JOINTS) -> None:
+        msg = JointState()
+        msg.header.stamp = rosutil.s_to_stamp(t)
+        msg.name = list(names)
+        msg.position = [float(v) for v in q]
+        msg.velocity = [float(v) for v in qd]
+        msg.effort = [0.0] * len(q)
+        self.pub.publish(msg)
+
+    def answer(self, t: float, q, qd, names=JOINTS, timeout: float = WAIT_S) -> JointState | None:
+        """Send a state and wait for the command with the same stamp (lockstep)."""
+        want = rosutil.stamp_ns(rosutil.s_to_stamp(t))
+        self.send(t, q, qd, names)
+        ok = wait_for(lambda: any(rosutil.stamp_ns(c.header.stamp) == want for c in self.cmds), timeout)
+        if not ok:
+            return None
+        return next(c for c in self.cmds if rosutil.stamp_ns(c.header.stamp) == want)
+
+
+class Harness:
+    def __init__(self, params: dict) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        self.ctrl = ControllerNode(context=self.context, parameter_overrides=overrides)
+        self.sim = FakeSim(self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.ctrl)
+        self.executor.add_node(self.sim)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+        assert wait_for(lambda: self.sim.pub.get_subscription_count() >= 1
+                        and self.sim.count_subscribers("/joint_commands") >= 1
+                        and self.ctrl.cmd_pub.get_subscription_count() >= 1), "graph not ready"
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        self.thread.join(3.0)
+        assert not self.thread.is_alive()
+        self.ctrl.destroy_node()
+        self.sim.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def harness() -> Iterator[Callable[[dict], Harness]]:
+    made: list[Harness] = []
+
+    def make(params: dict) -> Harness:
+        h = Harness(params)
+        made.append(h)
+        return h
+
+    yield make
+    for h in made:
+        h.close()
+
+
+def test_gravity_compensation_answers_each_state_with_same_stamp(harness) -> None:
+    h = harness({"robot": "planar_2r", "law": "gravity_compensation"})
+    model = RobotModel.from_robot("planar_2r")
+    for k, q in enumerate(([0.0, 0.0], [0.3, -0.5], [1.0, 2.0])):
+        cmd = h.sim.answer(k * 1e-3, q, [0.0, 0.0])
+        assert cmd is not None, f"no command for state {k}"
+        assert list(cmd.name) == JOINTS
+        np.testing.assert_allclose(cmd.effort, model.gravity(np.array(q)), atol=G_TOL)
+    assert wait_for(lambda: len(h.sim.refs) >= 3)
+    np.testing.assert_allclose(h.sim.refs[-1].effort, model.gravity(np.array([1.0, 2.0])), atol=G_TOL)
+
+
+def test_state_with_permuted_names_is_reordered(harness) -> None:
+    h = harness({"law": "gravity_compensation"})
+    model = RobotModel.from_robot("planar_2r")
+    cmd = h.sim.answer(0.0, [2.0, 1.0], [0.0, 0.0], names=["joint2", "joint1"])
+    assert cmd is not None
+    np.testing.assert_allclose(cmd.effort, model.gravity(np.array([1.0, 2.0])), atol=G_TOL)
+
+
+def test_bad_states_are_rejected_and_node_survives(harness) -> None:
+    h = harness({"law": "pd_gravity"})
+    REJECT_WAIT_S = 0.5  # a reply would arrive in milliseconds; half a second proves there was none
+    h.sim.send(0.001, [float("nan"), 0.0], [0.0, 0.0])
+    h.sim.send(0.002, [0.0], [0.0])
+    h.sim.send(0.003, [0.0, 0.0], [0.0, 0.0], names=["joint1", "elbow"])
+    assert not wait_for(lambda: len(h.sim.cmds) > 0, REJECT_WAIT_S)
+    assert h.ctrl.n_rejected == 3
+    assert h.sim.answer(0.004, [0.0, 0.0], [0.0, 0.0]) is not None
+
+
+def test_torque_saturation_clamps_to_effort_limit(harness) -> None:
+    h = harness({"law": "pd", "gains.kp": [1e4], "gains.kd": [0.0], "setpoint.position": [3.0, -3.0]})
+    cmd = h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0])
+    assert cmd is not None
+    limit = RobotModel.from_robot("planar_2r").effort_limit
+    np.testing.assert_allclose(cmd.effort, [limit[0], -limit[1]], atol=G_TOL)
+    assert h.ctrl.n_clamped_steps == 1
+    assert h.ctrl.diag.values.get("clamped_steps") == "1"
+
+
+def test_bad_parameters_refuse_to_start() -> None:
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        for params, text in (({"law": "no_such_law"}, "no_such_law"),
+                             ({"law": "pd", "gains.kp": [1.0, 2.0, 3.0]}, "kp"),
+                             ({"setpoint.position": [1.0]}, "setpoint.position"),
+                             ({"reaction": "explode"}, "reaction")):
+            with pytest.raises(ValueError, match=text):
+                ControllerNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def _traj(points, names=JOINTS) -> JointTrajectory:
+    msg = JointTrajectory()
+    msg.joint_names = list(names)
+    for t, pos, vel in points:
+        pt = JointTrajectoryPoint()
+        pt.positions = list(pos)
+        pt.velocities = list(vel)
+        pt.time_from_start.sec = int(t)
+        pt.time_from_start.nanosec = round((t - int(t)) * 1e9)
+        msg.points.append(pt)
+    return msg
+
+
+def test_wait_for_trajectory_then_follow_and_hold_last_point(harness) -> None:
+    h = harness({"law": "pd_gravity", "wait_for_trajectory": True})
+    NO_REPLY_S = 0.5  # see test_bad_states...
+    h.sim.send(0.0, [0.0, 0.0], [0.0, 0.0])
+    assert not wait_for(lambda: len(h.sim.cmds) > 0, NO_REPLY_S), "answered before any trajectory"
+    h.sim.traj_pub.publish(_traj([(1.0, [1.0, 0.5], [0.0, 0.0])]))
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
+    assert h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0]) is not None  # trajectory starts at t = 0.001
+    assert h.sim.answer(0.501, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert h.sim.answer(5.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert wait_for(lambda: len(h.sim.refs) >= 3)
+    mid, end = h.sim.refs[-2], h.sim.refs[-1]
+    CUBIC_MID_TOL = 1e-9  # cubic Hermite from rest to rest is exactly half-way at half time
+    np.testing.assert_allclose(mid.position, [0.5, 0.25], atol=CUBIC_MID_TOL)
+    np.testing.assert_allclose(end.position, [1.0, 0.5], atol=CUBIC_MID_TOL)
+    np.testing.assert_allclose(end.velocity, [0.0, 0.0], atol=CUBIC_MID_TOL)
+
+
+def test_bad_trajectory_is_rejected_with_clear_reason(harness) -> None:
+    h = harness({"law": "pd_gravity"})
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    h.sim.traj_pub.publish(_traj([(1.0, [1.0, 0.5], []), (0.5, [0.0, 0.0], [])]))
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
+    assert h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert h.ctrl.traj is None
+    assert "increase strictly" in h.ctrl.diag.values["last_rejected"]
+
+
+def test_path_tolerance_violation_aborts_to_hold(harness) -> None:
+    h = harness({"law": "pd_gravity", "path_tolerance": [0.1]})
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    h.sim.traj_pub.publish(_traj([(1.0, [1.0, 0.0], [0.0, 0.0])]))
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
+    assert h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert h.ctrl.state == "running"
+    assert h.sim.answer(0.6, [0.0, 0.0], [0.0, 0.0]) is not None  # reference ~0.65 rad ahead of q: violated
+    assert h.ctrl.state == "aborted"
+    assert h.ctrl.traj is None
+    np.testing.assert_allclose(h.ctrl.ref.q, [0.0, 0.0])
+
+
+def test_collision_float_reaction_switches_to_gravity_compensation(harness) -> None:
+    h = harness({"law": "pd", "reaction": "float", "setpoint.position": [1.0, 1.0]})
+    model = RobotModel.from_robot("planar_2r")
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    h.sim.coll_pub.publish(Bool(data=True))
+    assert wait_for(lambda: h.ctrl.state == "reacting")
+    cmd = h.sim.answer(0.001, [0.2, 0.1], [0.0, 0.0])
+    assert cmd is not None
+    np.testing.assert_allclose(cmd.effort, model.gravity(np.array([0.2, 0.1])), atol=G_TOL)
