@@ -51,7 +51,8 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 #: Friction model: joint velocities (n,) -> friction torque acting ON the joints (n,), i.e. the torque
-#: added to the actuator torque in the equations of motion (it opposes motion: -F_v qd - F_s sgn(qd)).
+#: added to the actuator torque in the equations of motion (it opposes motion: -F_v qd - F_s sgn(qd)),
+#: e.g. ``rc2_control.friction.Friction(...).torque``; it must be the simulator's (or the robot's) model.
 FrictionTorque = Callable[[FloatArray], FloatArray]
 
 SCHEMES = ("consistent", "euler")
@@ -69,34 +70,6 @@ class DynamicsModel(Protocol):
     def coriolis(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> FloatArray: ...
 
     def gravity(self, q: npt.ArrayLike) -> FloatArray: ...
-
-
-def viscous_coulomb(viscous: Sequence[float] | FloatArray,
-                    coulomb: Sequence[float] | FloatArray | None = None) -> FrictionTorque:
-    """A friction model tau_f(qd) = -F_v qd - F_s sgn(qd) (sgn(0) = 0), as in 002 eq. (174).
-
-    Args:
-        viscous: (n,) viscous coefficients F_v [N m s/rad or N s/m], >= 0.
-        coulomb: (n,) Coulomb coefficients F_s [N m or N], >= 0; ``None`` = none.
-
-    Returns:
-        A function (n,) qd -> (n,) friction torque acting on the joints.
-
-    Raises:
-        ValueError: negative or non-finite coefficient, or sizes that differ.
-    """
-    fv = np.asarray(viscous, dtype=float).reshape(-1)
-    fs = np.zeros_like(fv) if coulomb is None or len(coulomb) == 0 else np.asarray(coulomb, dtype=float).reshape(-1)
-    if fs.shape != fv.shape:
-        raise ValueError(f"friction: viscous has {fv.size} entries, coulomb {fs.size}")
-    if not (np.all(np.isfinite(fv)) and np.all(np.isfinite(fs))) or np.any(fv < 0) or np.any(fs < 0):
-        raise ValueError(f"friction coefficients must be finite and >= 0, got viscous={fv}, coulomb={fs}")
-
-    def torque(qd: FloatArray) -> FloatArray:
-        out: FloatArray = -fv * qd - fs * np.sign(qd)
-        return out
-
-    return torque
 
 
 def _per_joint(value: float | Sequence[float] | FloatArray, n: int, name: str) -> FloatArray:

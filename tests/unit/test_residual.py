@@ -11,8 +11,9 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from rc2_control.friction import Friction
 from rc2_control.model import RobotModel
-from rc2_control.residual import MomentumResidual, viscous_coulomb
+from rc2_control.residual import MomentumResidual
 
 DT = 1e-3  # [s] joint-state period of the simulator (1 kHz)
 # A perfect model and the consistent scheme leave only floating-point round-off: residual samples are
@@ -110,7 +111,7 @@ def test_friction_model_removes_friction() -> None:
     """Viscous friction in the plant: with the model it cancels; without, it looks like -F_v qd."""
     model = RobotModel.from_robot("planar_2r")
     fv = np.array([0.1, 0.1])  # 001 free swing friction [N m s/rad]
-    fric = viscous_coulomb(fv)
+    fric = Friction(fv).torque
     _t, Q, V, TAU = simulate(model, np.array([0.0, 0.0]), np.zeros(2), 1500, lambda t, q, v: np.zeros(2),
                             friction=fric)
     with_model = run_residual(MomentumResidual(model, 100.0, friction=fric), Q, V, TAU)
@@ -156,5 +157,3 @@ def test_reset_and_bad_input() -> None:
         MomentumResidual(model, gain=[1.0, -1.0])
     with pytest.raises(ValueError):
         MomentumResidual(model, gain=1.0, scheme="rk4")
-    with pytest.raises(ValueError):
-        viscous_coulomb([0.1, -0.1])
