@@ -1,0 +1,514 @@
+"""``rc2 launch SCENARIO``: run a scenario's nodes as processes, watch sim time, record a bag.
+
+Like ``ros2 launch``: every node is its own OS process started with ``--ros-args`` and a generated
+``ros__parameters`` file; output is prefixed ``[node_name]``; on the scenario's duration (sim
+time, read from ``/clock``), Ctrl-C or SIGTERM, the launcher sends SIGINT to every node, escalates
+to SIGTERM and SIGKILL after timeouts and logs each step. The recorder (``rc2_bringup.recorder``)
+is added when the run records, started first and stopped last so the bag holds everything.
+
+Each run gets a fresh ``ROS_DOMAIN_ID`` (from a pool guarded by lock files, so parallel runs and
+test workers never share one) unless ``ROS_DOMAIN_ID`` is set, and localhost-only discovery.
+Exit status: 0 for a clean run (duration reached, every node stopped on SIGINT with status 0),
+1 for a failed run (a required node exited, a node crashed, escalation was needed, wall timeout),
+2 for an invalid scenario or command line (nothing started), 130/143 when interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import os
+import random
+import shutil
+import signal
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from rc2_bringup import procs
+from rc2_bringup.scenario import (
+    NodeSpec,
+    Scenario,
+    ScenarioError,
+    apply_overrides,
+    coerce_parameters,
+    launch_parameters,
+    load_scenario,
+    module_exists,
+    params_file_text,
+)
+
+T_START = time.monotonic()
+PREFIX = "launch"
+DOMAIN_POOL = (50, 100)  # inclusive; manual runs use lower ids
+RECORDER_MODULE = "rc2_bringup.recorder"
+PROGRESS_EVERY_WALL_S = 2.0
+POLL_S = 0.02
+
+
+# --- ROS_DOMAIN_ID pool ---------------------------------------------------------------------------
+
+
+def domain_lock_dir() -> Path:
+    return Path(os.environ.get("RC2_DOMAIN_LOCK_DIR", Path(tempfile.gettempdir()) / "rc2-ros-domain-locks"))
+
+
+def allocate_domain_id(pool: tuple[int, int] = DOMAIN_POOL) -> tuple[int, int]:
+    """Lock a free ROS_DOMAIN_ID of ``pool``; returns (id, fd). The lock lives as long as the fd.
+
+    Raises:
+        RuntimeError: every id of the pool is in use.
+    """
+    d = domain_lock_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    ids = list(range(pool[0], pool[1] + 1))
+    random.shuffle(ids)
+    for i in ids:
+        fd = os.open(d / f"{i}.lock", os.O_CREAT | os.O_RDWR, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            continue
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        return i, fd
+    raise RuntimeError(f"no free ROS_DOMAIN_ID in {pool[0]}-{pool[1]} (locks in {d})")
+
+
+# --- the watcher: /clock and the graph, from a tiny rclpy node in this process ---------------------
+
+
+class GraphMonitor:
+    """Subscribes ``/clock`` and answers graph questions; spins in a background thread."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rclpy.signals import SignalHandlerOptions
+        from rosgraph_msgs.msg import Clock
+
+        from rc2_bringup.rosutil import stamp_ns
+
+        self._rclpy = rclpy
+        self.context = Context()
+        rclpy.init(args=[], context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node("_rc2_launch", context=self.context, start_parameter_services=False)
+        self.clock_s: float | None = None
+        self._lock = threading.Lock()
+
+        def on_clock(msg: Any) -> None:
+            with self._lock:
+                self.clock_s = stamp_ns(msg.clock) * 1e-9
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # matches any publisher
+        self.node.create_subscription(Clock, "/clock", on_clock, qos)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._thread = threading.Thread(target=self._spin, daemon=True, name="graph-monitor")
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            while self.context.ok():
+                self.executor.spin_once(timeout_sec=0.05)
+        except Exception:  # shutdown races end the thread quietly
+            pass
+
+    def sim_time_s(self) -> float | None:
+        with self._lock:
+            return self.clock_s
+
+    def node_names(self) -> set[str]:
+        try:
+            pairs = self.node.get_node_names_and_namespaces()
+        except Exception:
+            return set()
+        return {(ns.rstrip("/") + "/" + n) for n, ns in pairs}
+
+    def count(self, topic: str, publishers: bool) -> int:
+        try:
+            return self.node.count_publishers(topic) if publishers else self.node.count_subscribers(topic)
+        except Exception:
+            return 0
+
+    def close(self) -> None:
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+            self.node.destroy_node()
+            self._rclpy.try_shutdown(context=self.context)  # type: ignore[attr-defined]
+        except Exception:
+            pass
+        self._thread.join(2.0)
+
+
+# --- the launcher ---------------------------------------------------------------------------------
+
+
+@dataclass
+class Managed:
+    spec: NodeSpec
+    argv: list[str]
+    child: procs.Child | None = None
+    retries: int = 0
+    respawn_at: float | None = None
+    finished: bool = False  # exited and will not be respawned
+    is_recorder: bool = False
+    exit_codes: list[int] = field(default_factory=list)
+    pids: list[int] = field(default_factory=list)
+    reported: int = -1  # pid whose exit has been logged
+
+
+class Launcher:
+    def __init__(self, scenario: Scenario, bag_dir: Path | None, sink: procs.OutputSink,
+                 wall_timeout_s: float | None = None, cwd: str | None = None) -> None:
+        self.sc = scenario
+        self.bag_dir = bag_dir
+        self.sink = sink
+        self.cwd = cwd
+        self.wall_timeout_s = wall_timeout_s if wall_timeout_s else scenario.effective_wall_timeout_s()
+        self.failures: list[str] = []
+        self.shutting_down = False
+        self.interrupts: list[int] = []
+        self.domain_fd: int | None = None
+        self.tmpdir = Path(tempfile.mkdtemp(prefix="rc2-launch-"))
+        self.nodes: list[Managed] = []
+        self.monitor: GraphMonitor | None = None
+
+    def log(self, text: str) -> None:
+        self.sink.line(PREFIX, text)
+
+    # -- preparation (no process yet) --
+
+    def prepare(self) -> None:
+        """Check everything that can be checked and write the parameter files; raises ScenarioError."""
+        records = self.bag_dir is not None and self.sc.record is not None
+        if records and not module_exists(RECORDER_MODULE):
+            raise ScenarioError(f"{self.sc.path}: key 'record': recorder module {RECORDER_MODULE} not found "
+                                "(run with --no-record)")
+        if self.bag_dir is not None and self.bag_dir.exists():
+            if self.bag_dir.is_dir() and not any(self.bag_dir.iterdir()):
+                self.bag_dir.rmdir()
+            else:
+                raise ScenarioError(f"--record {self.bag_dir}: already exists; choose a new directory")
+        n_rec = 1 if records and self.sc.records_topic("/joint_states") else 0
+        specs = list(self.sc.nodes)
+        if records:
+            assert self.bag_dir is not None
+            rec_params: dict[str, Any] = {"output": str(self.bag_dir), "storage": self.sc.storage}
+            if self.sc.record:
+                rec_params["topics"] = list(self.sc.record)
+            specs.insert(0, NodeSpec(module="recorder", name="recorder", parameters=rec_params))
+        names = [s.fq_name for s in specs]
+        if len(set(names)) != len(names):
+            raise ScenarioError(f"{self.sc.path}: key 'nodes': a node is named 'recorder', which the launcher adds")
+        (self.tmpdir / "params").mkdir()
+        for spec in specs:
+            params = coerce_parameters(spec, self.sc.path)
+            if spec.module != "recorder":
+                params = launch_parameters(self.sc, NodeSpec(**{**spec.__dict__, "parameters": params}), n_rec)
+            pfile = self.tmpdir / "params" / f"{spec.name}.yaml"
+            pfile.write_text(params_file_text("/**", params))
+            argv = [sys.executable, "-m", "rc2_bringup.procs", spec.python_module, "--ros-args",
+                    "-r", f"__node:={spec.name}"]
+            if spec.namespace.strip("/"):
+                argv += ["-r", f"__ns:=/{spec.namespace.strip('/')}"]
+            argv += ["--params-file", str(pfile)]
+            for src, dst in spec.remaps.items():
+                argv += ["-r", f"{src}:={dst}"]
+            self.nodes.append(Managed(spec=spec, argv=argv, is_recorder=spec.module == "recorder"))
+        (self.tmpdir / "scenario.yaml").write_text(yaml.safe_dump(_scenario_dump(self.sc), sort_keys=False))
+
+    def _env(self, domain_id: int, recorder: bool) -> dict[str, str]:
+        env = dict(os.environ)
+        env.update({
+            "ROS_DOMAIN_ID": str(domain_id),
+            "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+            "PYTHONUNBUFFERED": "1",
+            "RCUTILS_COLORIZED_OUTPUT": "0",
+            procs.PARENT_PID_ENV: str(os.getpid()),
+            # the recorder closes its bag on SIGTERM; every other node dies outright with the launcher
+            procs.DEATH_SIGNAL_ENV: "SIGTERM" if recorder else "SIGKILL",
+        })
+        env.pop("ROS_LOCALHOST_ONLY", None)
+        return env
+
+    # -- running --
+
+    def _on_signal(self, signum: int, _frame: Any) -> None:
+        self.interrupts.append(signum)
+
+    def _start(self, m: Managed) -> None:
+        m.child = procs.Child(m.spec.name, m.argv, self._env(self.domain_id, m.is_recorder), self.sink, cwd=self.cwd)
+        pid = m.child.start()
+        m.pids.append(pid)
+        self.log(f"started {m.spec.name} (pid {pid}): {m.spec.python_module}"
+                 + (f" [respawn {m.retries}]" if m.retries else ""))
+
+    def run(self) -> int:
+        env_domain = os.environ.get("ROS_DOMAIN_ID")
+        if env_domain:
+            self.domain_id = int(env_domain)
+        elif self.sc.domain_id is not None:
+            self.domain_id = self.sc.domain_id
+        else:
+            self.domain_id, self.domain_fd = allocate_domain_id()
+        os.environ["ROS_DOMAIN_ID"] = str(self.domain_id)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            return self._run()
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+            if self.monitor is not None:
+                self.monitor.close()
+            if self.domain_fd is not None:
+                os.close(self.domain_fd)
+            self._save_run_files()
+            shutil.rmtree(self.tmpdir, ignore_errors=True)
+
+    def _run(self) -> int:
+        sc = self.sc
+        self.log(f"scenario {sc.path}: robot {sc.robot}, duration {sc.duration:g} s, "
+                 f"ROS_DOMAIN_ID={self.domain_id}, {len(self.nodes)} processes"
+                 + (f", recording to {self.bag_dir}" if self.bag_dir is not None and sc.record is not None else ""))
+        for m in self.nodes:
+            self._start(m)
+        try:
+            self.monitor = GraphMonitor()
+        except Exception as exc:
+            self.failures.append(f"cannot start the launch monitor: {exc}")
+            self.log(f"error: cannot start the launch monitor: {exc}")
+            return self._shutdown(1)
+
+        graph_ready = False
+        last_progress = time.monotonic()
+        t_run = time.monotonic()
+        reason = ""
+        while True:
+            now = time.monotonic()
+            if self.interrupts:
+                sig = self.interrupts[0]
+                reason = f"received {procs.signal_name(sig)}"
+                self.log(f"{reason}: shutting down")
+                return self._shutdown(128 + sig)
+            for m in self.nodes:
+                self._check_exit(m, now)
+            if self.shutting_down:  # a required node exited
+                return self._shutdown(1)
+            for m in self.nodes:
+                if m.respawn_at is not None and now >= m.respawn_at:
+                    m.respawn_at = None
+                    self._start(m)
+            if all(m.finished for m in self.nodes if not m.is_recorder):
+                self.failures.append("every node exited before the duration was reached")
+                self.log("every node exited before the duration was reached")
+                return self._shutdown(1)
+            t_sim = self.monitor.sim_time_s()
+            if not graph_ready:
+                graph_ready, what = self._graph_ready(t_sim)
+                if graph_ready:
+                    self.log(f"graph ready after {now - T_START:.2f} s: {what}")
+            if t_sim is not None and t_sim >= sc.duration - 1e-9:
+                self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall "
+                         f"({t_sim / max(now - t_run, 1e-9):.2f}x real time)")
+                return self._shutdown(0)
+            if now - last_progress >= PROGRESS_EVERY_WALL_S:
+                last_progress = now
+                shown = "no /clock yet" if t_sim is None else f"{t_sim:.2f} / {sc.duration:g} s"
+                self.log(f"sim time {shown} (wall {now - t_run:.1f} s)")
+            if now - t_run > self.wall_timeout_s:
+                shown = "no /clock received" if t_sim is None else f"sim time {t_sim:.3f} s"
+                self.failures.append(f"wall timeout {self.wall_timeout_s:g} s ({shown})")
+                self.log(f"error: wall timeout after {self.wall_timeout_s:g} s, {shown} of {sc.duration:g} s")
+                return self._shutdown(1)
+            time.sleep(POLL_S)
+
+    def _graph_ready(self, t_sim: float | None) -> tuple[bool, str]:
+        assert self.monitor is not None
+        expected = {m.spec.fq_name for m in self.nodes if not m.finished}
+        seen = self.monitor.node_names()
+        if not expected <= seen:
+            return False, ""
+        what = f"{len(expected)} nodes discovered"
+        sims = [m for m in self.nodes if m.spec.module == "sim" and not m.spec.namespace.strip("/")]
+        if sims:
+            params = yaml.safe_load((self.tmpdir / "params" / f"{sims[0].spec.name}.yaml").read_text())
+            p = params["/**"]["ros__parameters"]
+            n_sub = int(p.get("expected_subscribers", 1))
+            subs = self.monitor.count("/joint_states", publishers=False)
+            pubs = self.monitor.count("/joint_commands", publishers=True)
+            lockstep = bool(p.get("lockstep", True))
+            if t_sim is None and (subs < n_sub or (lockstep and pubs < 1)):
+                return False, ""
+            what += f", /joint_states {subs} subscribers (expected {n_sub}), /joint_commands {pubs} publishers"
+        return True, what
+
+    def _check_exit(self, m: Managed, now: float) -> None:
+        if m.child is None or m.finished or m.respawn_at is not None:
+            return
+        code = m.child.poll()
+        if code is None:
+            return
+        m.reported = m.child.pid
+        m.child.join_output(1.0)
+        m.exit_codes.append(code)
+        self.log(f"process {m.spec.name} (pid {m.child.pid}) exited: {procs.describe_status(code)}")
+        if m.spec.required or m.is_recorder:
+            what = "required node" if m.spec.required else "the recorder"
+            self.failures.append(f"{what} '{m.spec.name}' exited ({procs.describe_status(code)})")
+            self.log(f"{what} '{m.spec.name}' exited: shutting everything down")
+            m.finished = True
+            self.shutting_down = True
+            return
+        if code != 0:
+            self.failures.append(f"node '{m.spec.name}' exited with {procs.describe_status(code)}")
+        if m.spec.respawn and (m.spec.respawn_max_retries < 0 or m.retries < m.spec.respawn_max_retries):
+            m.retries += 1
+            m.respawn_at = now + m.spec.respawn_delay
+            limit = "unlimited" if m.spec.respawn_max_retries < 0 else str(m.spec.respawn_max_retries)
+            self.log(f"respawning {m.spec.name} in {m.spec.respawn_delay:g} s (retry {m.retries}/{limit})")
+        else:
+            if m.spec.respawn:
+                self.log(f"{m.spec.name}: respawn retries exhausted ({m.spec.respawn_max_retries})")
+            m.finished = True
+
+    # -- stopping --
+
+    def _stop_group(self, group: list[Managed]) -> list[str]:
+        """SIGINT -> SIGTERM -> SIGKILL for the running children of ``group``; names of those escalated."""
+        children = [m.child for m in group if m.child is not None and m.child.running()]
+        escalated: list[str] = []
+        if not children:
+            return escalated
+        steps = ((signal.SIGINT, self.sc.sigint_timeout_s), (signal.SIGTERM, self.sc.sigterm_timeout_s),
+                 (signal.SIGKILL, 5.0))
+        for sig, timeout in steps:
+            alive = [c for c in children if c.running()]
+            if not alive:
+                break
+            if sig != signal.SIGINT:
+                escalated += [c.name for c in alive if c.name not in escalated]
+                self.log(f"{', '.join(c.name for c in alive)} still running: escalating to {procs.signal_name(sig)}")
+            else:
+                self.log(f"sending SIGINT to {', '.join(c.name for c in alive)}")
+            for c in alive:
+                c.signal(sig)
+            n0 = len(self.interrupts)  # a further Ctrl-C / SIGTERM skips the rest of this wait
+
+            def hurry(n0: int = n0) -> bool:
+                return len(self.interrupts) > n0
+
+            procs.wait_all(alive, timeout, stop_early=hurry if sig != signal.SIGKILL else None)
+        for c in children:
+            c.join_output(2.0)
+            if c.kill_group_leftovers():
+                self.log(f"killed processes left in {c.name}'s process group (SIGKILL)")
+        return escalated
+
+    def _shutdown(self, status: int) -> int:
+        self.shutting_down = True
+        for m in self.nodes:
+            m.respawn_at = None  # never respawn while shutting down
+        self.log("shutting down")
+        groups = ([m for m in self.nodes if not m.is_recorder], [m for m in self.nodes if m.is_recorder])
+        for group in groups:
+            escalated = self._stop_group(group)
+            if escalated:
+                self.failures.append(f"{', '.join(escalated)} did not stop on SIGINT")
+        for m in self.nodes:
+            code = m.child.poll() if m.child is not None else None
+            if m.child is None or code is None or m.reported == m.child.pid:
+                continue
+            m.reported = m.child.pid
+            m.exit_codes.append(code)
+            self.log(f"process {m.spec.name} (pid {m.child.pid}) exited: {procs.describe_status(code)}")
+            if code not in (0, -signal.SIGINT, 130):
+                self.failures.append(f"node '{m.spec.name}' stopped with {procs.describe_status(code)}")
+        if status == 0 and self.failures:
+            status = 1
+        if self.bag_dir is not None and self.sc.record is not None:
+            self.log(f"bag: {self.bag_dir}")
+        if status == 0:
+            self.log("clean run: exit status 0")
+        else:
+            self.log(f"run failed: exit status {status}" + (": " + "; ".join(self.failures) if self.failures else ""))
+        return status
+
+    def _save_run_files(self) -> None:
+        """Keep the resolved scenario and the parameter files beside the bag (``BAG/launch/``)."""
+        if self.bag_dir is None or not self.bag_dir.is_dir():
+            return
+        dest = self.bag_dir / "launch"
+        try:
+            shutil.copytree(self.tmpdir, dest, dirs_exist_ok=True)
+            pids = {m.spec.name: m.pids for m in self.nodes}
+            (dest / "pids.yaml").write_text(yaml.safe_dump(pids))
+        except OSError as exc:
+            self.log(f"warning: could not save the run files in {dest}: {exc}")
+
+
+def _scenario_dump(sc: Scenario) -> dict[str, Any]:
+    return {
+        "description": sc.description, "robot": sc.robot, "duration": sc.duration,
+        "record": "none" if sc.record is None else ("all" if not sc.record else list(sc.record)),
+        "storage": sc.storage,
+        "nodes": [{"module": n.module, "name": n.name, "namespace": n.namespace, "parameters": n.parameters,
+                   "remaps": n.remaps, "required": n.required, "respawn": n.respawn} for n in sc.nodes],
+    }
+
+
+def default_record_dir(sc: Scenario) -> Path:
+    return Path("out") / "runs" / f"{sc.name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rc2 launch", description="Run a scenario: every node a process, lockstep, bag.")
+    ap.add_argument("scenario", help="scenario YAML path or name in config/scenarios")
+    ap.add_argument("--duration", type=float, default=None, help="override the duration [sim s]")
+    ap.add_argument("--record", metavar="DIR", default=None,
+                    help="bag directory (must not exist; default out/runs/SCENARIO-TIME)")
+    ap.add_argument("--no-record", action="store_true", help="do not record a bag")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="override a node parameter (value parsed as YAML); repeatable")
+    ap.add_argument("--wall-timeout", type=float, default=None, metavar="S",
+                    help="abort after S wall seconds (default from the scenario, or 60 + 8 x duration)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    sink = procs.OutputSink()
+    try:
+        sc = apply_overrides(load_scenario(args.scenario), args.sets, args.duration)
+        bag_dir: Path | None = None
+        if not args.no_record and sc.record is not None:
+            bag_dir = Path(args.record) if args.record else default_record_dir(sc)
+            bag_dir = bag_dir.absolute()
+            bag_dir.parent.mkdir(parents=True, exist_ok=True)
+        launcher = Launcher(sc, bag_dir, sink, wall_timeout_s=args.wall_timeout)
+    except ScenarioError as exc:
+        sys.stderr.write(f"rc2 launch: error: {exc}\n")
+        return 2
+    try:
+        launcher.prepare()
+    except ScenarioError as exc:
+        shutil.rmtree(launcher.tmpdir, ignore_errors=True)
+        sys.stderr.write(f"rc2 launch: error: {exc}\n")
+        return 2
+    return launcher.run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
