@@ -67,7 +67,7 @@ def min_duration(shape: str, q0: ArrayLike, q1: ArrayLike, vmax: ArrayLike | Non
     """
     a = as_vector(q0, "q0")
     n = a.size
-    L = np.abs(as_vector(q1, "q1", n) - a)
+    L = np.abs(as_vector(q1, "q1", n, broadcast=False) - a)
     cv, ca = peak_factors(shape, accel_fraction)
     T = 0.0
     if vmax is not None:
@@ -96,7 +96,7 @@ def synchronized_trapezoidal(q0: ArrayLike, q1: ArrayLike, vmax: ArrayLike, amax
     """
     a = as_vector(q0, "q0")
     n = a.size
-    b = as_vector(q1, "q1", n)
+    b = as_vector(q1, "q1", n, broadcast=False)
     v = as_vector(vmax, "vmax", n)
     acc = as_vector(amax, "amax", n)
     L = np.abs(b - a)

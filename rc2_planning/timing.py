@@ -38,8 +38,8 @@ __all__ = [
 ]
 
 
-def as_vector(x: ArrayLike, name: str, n: int | None = None) -> FloatArray:
-    """Return ``x`` as a finite float vector of shape ``(n,)``; a scalar is broadcast to ``n``.
+def as_vector(x: ArrayLike, name: str, n: int | None = None, broadcast: bool = True) -> FloatArray:
+    """Return ``x`` as a finite float vector of shape ``(n,)``; a scalar is broadcast to ``n`` if allowed.
 
     Raises:
         ValueError: not finite, or the wrong size.
@@ -48,7 +48,7 @@ def as_vector(x: ArrayLike, name: str, n: int | None = None) -> FloatArray:
     if arr.ndim != 1:
         raise ValueError(f"{name} must be a scalar or a vector, got shape {arr.shape}")
     if n is not None:
-        if arr.size == 1 and n != 1:
+        if arr.size == 1 and n != 1 and broadcast:
             arr = np.full(n, float(arr[0]))
         elif arr.size != n:
             raise ValueError(f"{name} has {arr.size} entries, expected {n}")
@@ -212,7 +212,7 @@ class Cubic(PolynomialLaw):
                  v1: ArrayLike = 0.0, t_start: float = 0.0) -> None:
         a = as_vector(q0, "q0")
         n = a.size
-        b = as_vector(q1, "q1", n)
+        b = as_vector(q1, "q1", n, broadcast=False)
         T = _check_duration(duration)
         coeffs = _boundary_coeffs(T, [a, as_vector(v0, "v0", n)], [b, as_vector(v1, "v1", n)])
         super().__init__(coeffs, T, t_start)
@@ -236,7 +236,7 @@ class Quintic(PolynomialLaw):
                  t_start: float = 0.0) -> None:
         a = as_vector(q0, "q0")
         n = a.size
-        b = as_vector(q1, "q1", n)
+        b = as_vector(q1, "q1", n, broadcast=False)
         T = _check_duration(duration)
         start = [a, as_vector(v0, "v0", n), as_vector(a0, "a0", n)]
         end = [b, as_vector(v1, "v1", n), as_vector(a1, "a1", n)]
@@ -259,7 +259,7 @@ class RaisedCosine(TimingLaw):
     def __init__(self, q0: ArrayLike, q1: ArrayLike, duration: float, t_start: float = 0.0) -> None:
         self.q0 = as_vector(q0, "q0")
         self.n = self.q0.size
-        self.q1 = as_vector(q1, "q1", self.n)
+        self.q1 = as_vector(q1, "q1", self.n, broadcast=False)
         self.t_start = float(t_start)
         self.t_end = self.t_start + _check_duration(duration)
 
@@ -318,7 +318,7 @@ class Trapezoidal(TimingLaw):
                  t_start: float = 0.0) -> None:
         self.q0 = as_vector(q0, "q0")
         self.n = self.q0.size
-        self.q1 = as_vector(q1, "q1", self.n)
+        self.q1 = as_vector(q1, "q1", self.n, broadcast=False)
         T = _check_duration(duration)
         ta = as_vector(accel_time, "accel_time", self.n)
         tol = 1e-12 * T
@@ -367,7 +367,7 @@ class Trapezoidal(TimingLaw):
         """
         a = as_vector(q0, "q0")
         n = a.size
-        L = np.abs(as_vector(q1, "q1", n) - a)
+        L = np.abs(as_vector(q1, "q1", n, broadcast=False) - a)
         T = _check_duration(duration)
         v = as_vector(vmax, "vmax", n)
         ta = np.empty(n)
@@ -395,7 +395,7 @@ class Trapezoidal(TimingLaw):
         """
         a = as_vector(q0, "q0")
         n = a.size
-        b = as_vector(q1, "q1", n)
+        b = as_vector(q1, "q1", n, broadcast=False)
         L = np.abs(b - a)
         T = _check_duration(duration)
         acc = as_vector(amax, "amax", n)
@@ -459,7 +459,7 @@ class BangBang(Trapezoidal):
         """Minimum-time bang-bang under per-joint ``amax``: ``T = max_i sqrt(4 L_i / amax_i)``."""
         a = as_vector(q0, "q0")
         n = a.size
-        L = np.abs(as_vector(q1, "q1", n) - a)
+        L = np.abs(as_vector(q1, "q1", n, broadcast=False) - a)
         acc = as_vector(amax, "amax", n)
         if np.any(acc <= 0.0):
             raise ValueError(f"amax must be > 0, got {acc.tolist()}")
