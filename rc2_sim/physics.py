@@ -11,9 +11,11 @@ the rigid-body model Pinocchio builds from the same URDF:
 - the time step is ``dt``; pybullet's multibody integrator is semi-implicit Euler,
   ``qd_{k+1} = qd_k + dt FD(q_k, qd_k, tau_k)``, ``q_{k+1} = q_k + dt qd_{k+1}``.
 
-Friction is never pybullet's: it is an explicit joint torque ``tau_f = -F_v qd - F_s sgn(qd)``
-(002 eq. (174)) added to the actuator torque. The reported *applied effort* is the actuator torque
-after the URDF effort clamp and any actuator fault, friction excluded.
+Friction is never pybullet's: it is the explicit joint torque of :class:`rc2_control.friction.Friction`,
+``tau_f = -F_v qd - F_c tanh(qd / v_s)`` (002 eqs. (47)-(49), (174)), evaluated at the velocity at
+the start of the step and added to the actuator torque (the same model a momentum residual uses).
+The reported *applied effort* is the actuator torque after the URDF effort clamp and any actuator
+fault, friction excluded.
 
 Command modes:
 
@@ -43,6 +45,7 @@ import numpy as np
 import pybullet as pb
 from numpy.typing import NDArray
 
+from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.faults import ActuatorFault
 
@@ -223,7 +226,8 @@ class Simulation:
         gravity: world gravity [m/s^2].
         command_mode: ``torque`` | ``velocity`` | ``velocity_pd``.
         viscous_friction: F_v per joint [N m s/rad or N s/m] (empty: 0; one value: every joint).
-        coulomb_friction: F_s per joint [N m or N] (same rules).
+        coulomb_friction: F_c per joint [N m or N] (same rules).
+        coulomb_smoothing: tanh smoothing velocity of the Coulomb term [rad/s or m/s].
         obstacles: static obstacles.
         velocity_pd_kp, velocity_pd_kd: inner velocity-loop gains (empty: VELOCITY_PD_KP/KD_DEFAULT).
         initial_position, initial_velocity: initial state (empty: zeros, clipped into the limits).
@@ -240,6 +244,7 @@ class Simulation:
     command_mode: str = "torque"
     viscous_friction: Sequence[float] = ()
     coulomb_friction: Sequence[float] = ()
+    coulomb_smoothing: float = DEFAULT_COULOMB_SMOOTHING
     obstacles: Sequence[Obstacle] = ()
     velocity_pd_kp: Sequence[float] = ()
     velocity_pd_kd: Sequence[float] = ()
@@ -287,10 +292,9 @@ class Simulation:
         has_limits = [jt.lower < jt.upper for jt in self._joints]
         self.lower_limit: Vec = np.array([jt.lower if ok else -np.inf for jt, ok in zip(self._joints, has_limits)])
         self.upper_limit: Vec = np.array([jt.upper if ok else np.inf for jt, ok in zip(self._joints, has_limits)])
-        self.fv: Vec = _per_joint(self.viscous_friction, self.n, 0.0, "viscous_friction")
-        self.fs: Vec = _per_joint(self.coulomb_friction, self.n, 0.0, "coulomb_friction")
-        if np.any(self.fv < 0) or np.any(self.fs < 0):
-            raise ValueError("friction coefficients must be >= 0")
+        self.friction = Friction(_per_joint(self.viscous_friction, self.n, 0.0, "viscous_friction"),
+                                 _per_joint(self.coulomb_friction, self.n, 0.0, "coulomb_friction"),
+                                 self.coulomb_smoothing)
         kp_default = [VELOCITY_PD_KP_DEFAULT[min(i, 1)] for i in range(self.n)]
         kd_default = [VELOCITY_PD_KD_DEFAULT[min(i, 1)] for i in range(self.n)]
         self.kp_vel: Vec = (np.array(kp_default) if len(self.velocity_pd_kp) == 0
@@ -396,8 +400,8 @@ class Simulation:
         return np.array(pb.calculateInverseDynamics(self.robot, q.tolist(), z, z, physicsClientId=self.client))
 
     def friction_torque(self, qd: Vec) -> Vec:
-        """Friction torque acting on the joints, ``-F_v qd - F_s sgn(qd)`` (002 eq. (174))."""
-        return -self.fv * qd - self.fs * np.sign(qd)
+        """Friction torque acting on the joints, ``-F_v qd - F_c tanh(qd / v_s)`` (002 eq. (174))."""
+        return self.friction.torque(qd)
 
     def add_fault(self, fault: ActuatorFault) -> None:
         if fault.joint >= self.n:

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING
 from rc2_control.robots import load_robot_spec
 from rc2_sim.faults import ActuatorFault
 from rc2_sim.physics import VELOCITY_PD_KD_001, VELOCITY_PD_KP_001, ExternalWrench, Obstacle, Simulation
@@ -69,8 +70,11 @@ def test_free_simulation_under_constant_torque_matches_pinocchio(robot: str) -> 
 
 
 def test_viscous_and_coulomb_friction_are_explicit_torques() -> None:
-    """001 Task 1 free swing with joint friction 0.1 N m s/rad (plus a Coulomb term), 002 eq. (174)."""
-    fv, fs = np.array([0.1, 0.1]), np.array([0.05, 0.02])
+    """001 Task 1 free swing with joint friction 0.1 N m s/rad (plus a Coulomb term), 002 eq. (174).
+
+    The oracle writes the friction model out (rc2_control.friction: Coulomb as tanh(qd / v_s)).
+    """
+    fv, fs, vs = np.array([0.1, 0.1]), np.array([0.05, 0.02]), DEFAULT_COULOMB_SMOOTHING
     with Simulation(load_robot_spec("planar_2r").urdf_path, dt=DT, viscous_friction=(0.1,),
                     coulomb_friction=tuple(fs)) as sim:
         q0, qd0 = np.array([0.5, 0.2]), np.array([0.3, -0.4])
@@ -78,7 +82,7 @@ def test_viscous_and_coulomb_friction_are_explicit_torques() -> None:
         for _ in range(1000):
             res = sim.step(np.zeros(2))
         np.testing.assert_array_equal(res.effort, np.zeros(2))  # friction is not in the applied effort
-        q_ref, qd_ref = _semi_implicit_euler("planar_2r", q0, qd0, lambda qd: -fv * qd - fs * np.sign(qd), 1000)
+        q_ref, qd_ref = _semi_implicit_euler("planar_2r", q0, qd0, lambda qd: -fv * qd - fs * np.tanh(qd / vs), 1000)
         assert np.max(np.abs(sim.q - q_ref)) < AGREEMENT_TOL
         assert np.max(np.abs(sim.qd - qd_ref)) < AGREEMENT_TOL
 
