@@ -536,7 +536,7 @@ def solve_ik(task: Callable[[Array], Array], jacobian: Callable[[Array], Array],
 
 def clik_track(task: Callable[[Array], Array], jacobian: Callable[[Array], Array], q0: Sequence[float] | Array,
                times: Sequence[float] | Array, x_d: Callable[[float], Array], xd_dot: Callable[[float], Array], *,
-               method: ClikMethod = "inverse", gain: float | Sequence[float] = 500.0,
+               method: ClikMethod = "inverse", gain: float | Sequence[float] | Array = 500.0,
                damping: float = 0.0) -> tuple[Array, Array]:
     """Track x_d(t) with CLIK, forward-Euler integration on the grid ``times``.
 

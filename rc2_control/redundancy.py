@@ -604,7 +604,7 @@ def sns_acceleration(J: Array, x_ddot: Array, Jdot_qd: Array, qdd_min: Array, qd
                 _vec(qdd_max, n, "qdd_max"), rtol)
 
 
-def velocity_bounds(q: Array, q_min: Array, q_max: Array, v_max: Array, dt: float) -> tuple[Array, Array]:
+def velocity_bounds(q: Array, q_min: Array, q_max: Array, v_max: float | Array, dt: float) -> tuple[Array, Array]:
     """Joint velocity bounds for one control step of ``dt`` [s] that also respect the position range.
 
     Q̇_min = max(−V, (q_min − q)/dt), Q̇_max = min(V, (q_max − q)/dt).
@@ -616,7 +616,7 @@ def velocity_bounds(q: Array, q_min: Array, q_max: Array, v_max: Array, dt: floa
     return np.minimum(lo, hi), np.maximum(lo, hi)
 
 
-def acceleration_bounds(qd: Array, v_max: Array, a_max: Array, dt: float) -> tuple[Array, Array]:
+def acceleration_bounds(qd: Array, v_max: float | Array, a_max: float | Array, dt: float) -> tuple[Array, Array]:
     """Acceleration bounds Q̈_min = max(−A, (−V − q̇)/T_c), Q̈_max = min(A, (V − q̇)/T_c) (002 §2.6.1)."""
     qv = np.asarray(qd, dtype=float)
     V = np.broadcast_to(np.asarray(v_max, dtype=float), qv.shape)
