@@ -21,13 +21,8 @@ from rosgraph_msgs.msg import Clock
 
 
 def main(argv: list[str] | None = None) -> int:
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = Node("fake_node")
-    p = {name: node.declare_parameter(name, default).value for name, default in (
-        ("robot", ""), ("publish_clock", False), ("clock_speed", 1.0), ("clock_period_s", 0.01),
-        ("crash_after_s", -1.0), ("crash_code", 3), ("ignore_sigint", False), ("ignore_sigterm", False),
-        ("stop_code", 0), ("grandchild", False), ("pid_file", ""))}
     stop: list[int] = []
+    p: dict[str, object] = {"ignore_sigint": False, "ignore_sigterm": False}
 
     def on_signal(signum: int, _frame: object) -> None:
         print(f"got {signal.Signals(signum).name}" + (" (ignored)" if (
@@ -36,8 +31,17 @@ def main(argv: list[str] | None = None) -> int:
         if not ((signum == signal.SIGINT and p["ignore_sigint"]) or (signum == signal.SIGTERM and p["ignore_sigterm"])):
             stop.append(signum)
 
+    # handlers first: a signal that arrives while rclpy is still starting must not raise
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = Node("fake_node")
+    p.update({name: node.declare_parameter(name, default).value for name, default in (
+        ("robot", ""), ("publish_clock", False), ("clock_speed", 1.0), ("clock_period_s", 0.01),
+        ("crash_after_s", -1.0), ("crash_code", 3), ("ignore_sigint", False), ("ignore_sigterm", False),
+        ("stop_code", 0), ("grandchild", False), ("pid_file", ""))})
+    if stop:  # stopped while starting
+        return int(p["stop_code"])
     if p["pid_file"]:
         with open(p["pid_file"], "a") as f:
             f.write(f"{__import__('os').getpid()}\n")
@@ -45,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
     if child is not None:
         print(f"grandchild pid {child.pid}", flush=True)
     pub = node.create_publisher(Clock, "/clock", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    print(f"fake node {node.get_fully_qualified_name()} up", flush=True)
+    print(f"fake node {node.get_fully_qualified_name()} up: robot={p['robot']} clock_speed={p['clock_speed']}",
+          flush=True)
     t0 = time.monotonic()
     last = -1e9
     while not stop:
