@@ -92,6 +92,14 @@ class Adaptive(Law):
         """Estimated payload mass [kg] (payload mode), else NaN."""
         return float(self.estimate[0]) if self.gains.parameters == "payload" else float("nan")
 
+    def status(self) -> dict[str, float]:
+        if self.gains.parameters == "payload":
+            return {"payload_estimate": self.payload_estimate}
+        return {"parameter_norm": float(np.linalg.norm(self.estimate))}
+
+    def estimate_vector(self) -> Vec:
+        return self.estimate
+
     def step(self, t: float, q: Vec, qd: Vec, ref: Reference) -> Vec:
         e = ref.q - q
         ed = ref.qd - qd

@@ -157,6 +157,14 @@ class Law:
         """Forget internal state (integrators, estimates, learned feed-forward)."""
         self.feedforward.fill(0.0)
 
+    def status(self) -> dict[str, float]:
+        """Law-specific values worth showing in /diagnostics (estimates, iterations); empty by default."""
+        return {}
+
+    def estimate_vector(self) -> Vec:
+        """On-line parameter estimate of an adaptive law (published on controller/estimate); empty else."""
+        return _EMPTY
+
     def gain(self, values: Sequence[float], field: str = "") -> Vec:
         """A per-joint gain vector from a gains tuple (see :func:`per_joint`)."""
         return per_joint(values, self.n, f"{self.name}: gains.{field}")
@@ -191,6 +199,8 @@ def clamp(u: Vec, limit: Vec, out: Vec | None = None) -> tuple[Vec, int]:
     res = np.clip(u, -limit, limit, out=out)
     return res, n_clamped
 
+
+_EMPTY: Vec = np.zeros(0)
 
 LAWS: dict[str, type[Law]] = {}
 

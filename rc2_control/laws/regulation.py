@@ -237,6 +237,9 @@ class IlcGravity(Law):
         u += self.feedforward
         return u
 
+    def status(self) -> dict[str, float]:
+        return {"ilc_iteration": float(self.iteration)}
+
     def reset(self) -> None:
         super().reset()
         self.iteration = 0

@@ -17,6 +17,7 @@ References:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass
@@ -25,8 +26,9 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Bool
+from std_msgs.msg import Bool, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from rc2_bringup import rosutil
@@ -93,6 +95,9 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("controller", **kwargs)
+        self._coerce_overrides(ControllerParams, "")
+        self._coerce_overrides(ModelParams, "model.")
+        self._coerce_overrides(SetpointParams, "setpoint.")
         self.p: ControllerParams = rosutil.declare_params(self, ControllerParams)
         self.mp: ModelParams = rosutil.declare_params(self, ModelParams, "model.")
         self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.")
@@ -100,6 +105,7 @@ class ControllerNode(Node):
             raise rosutil.ParameterError(
                 f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
         law_cls = LAWS[self.p.law]
+        self._coerce_overrides(law_cls.Gains, "gains.")
         self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.")
         try:
             spec = load_robot_spec(self.p.robot) if not self.p.robot.endswith(".urdf") else None
@@ -158,6 +164,10 @@ class ControllerNode(Node):
         self.cmd_pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
         self.ref_pub = self.create_publisher(JointState, "controller/reference", rosutil.STATE_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, "controller/ee_pose", 10)
+        self.estimate_pub = None
+        self.estimate_msg = Float64MultiArray()
+        if self.law.estimate_vector().size:
+            self.estimate_pub = self.create_publisher(Float64MultiArray, "controller/estimate", rosutil.STATE_QOS)
         self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
         self.create_subscription(JointTrajectory, "/joint_trajectory", self.on_trajectory, rosutil.LATCHED_QOS)
         self.create_subscription(MultiDOFJointTrajectory, "/cartesian_trajectory", self.on_cartesian_trajectory,
@@ -175,6 +185,24 @@ class ControllerNode(Node):
             f"controller: robot {self.model.name}, law {self.p.law} ({self.mode}), reaction {self.p.reaction}")
 
     # ------------------------------------------------------------------ helpers
+    def _coerce_overrides(self, cls: type, prefix: str) -> None:
+        """Integer overrides of float parameters (``kp: [100]`` in YAML) become floats before declaring."""
+        overrides = self._parameter_overrides
+        for f in dataclasses.fields(cls):
+            name = prefix + f.name
+            if name not in overrides:
+                continue
+            value = overrides[name].value
+            d = f.default
+            floaty = isinstance(d, float) or (isinstance(d, tuple) and (not d or isinstance(d[0], float)))
+            if not floaty or isinstance(value, bool):
+                continue
+            if isinstance(value, int):
+                overrides[name] = Parameter(name, value=float(value))  # type: ignore[no-untyped-call]
+            elif isinstance(value, (list, tuple)) and value and all(
+                    isinstance(v, int) and not isinstance(v, bool) for v in value):
+                overrides[name] = Parameter(name, value=[float(v) for v in value])  # type: ignore[no-untyped-call]
+
     def reject(self, key: str, text: str, t_s: float = 0.0) -> None:
         """Throttled error log + diagnostics entry for a rejected message (the node carries on)."""
         self.n_rejected += 1
@@ -236,6 +264,10 @@ class ControllerNode(Node):
         self.cart_traj = None
         self.ref.set_joint(self.q)
         self.ref.tau_ff = None
+        if self.ref.x is not None:
+            self.ref.x[:] = self.model.fk(self.q)[:3, 3]
+            self.ref.xd.fill(0.0)
+            self.ref.xdd.fill(0.0)
         if self.mode == "velocity":
             self.active_law = self.law
             self.state = state
@@ -258,6 +290,13 @@ class ControllerNode(Node):
         if self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and self.state == "running":
             return
         self._update_reference(t)
+        if not self.ref.is_finite():
+            self.reject("reference_nan", "reference became non-finite; holding the current position", t)
+            self._hold_here(t, "non-finite reference: holding")
+        if self.n_answered % 100 == 0:
+            status = self.active_law.status()
+            if status:
+                self.diag.update(**status)
         self.diag.tick(t)
         try:
             u = self.active_law.step(t, self.q, self.qd, self.ref)
@@ -295,6 +334,10 @@ class ControllerNode(Node):
             self.ref_pub.publish(r)
         if self.law.cartesian:
             self._publish_pose(msg)
+        if self.estimate_pub is not None:
+            est = self.estimate_msg
+            est.data = self.law.estimate_vector().tolist()
+            self.estimate_pub.publish(est)
 
     def _publish_pose(self, msg: JointState) -> None:
         T = self.model.fk(self.q)

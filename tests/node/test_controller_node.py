@@ -234,3 +234,93 @@ def test_collision_float_reaction_switches_to_gravity_compensation(harness) -> N
     cmd = h.sim.answer(0.001, [0.2, 0.1], [0.0, 0.0])
     assert cmd is not None
     np.testing.assert_allclose(cmd.effort, model.gravity(np.array([0.2, 0.1])), atol=G_TOL)
+
+
+ISSUE_LAWS = ("gravity_compensation", "pd", "pd_gravity_setpoint", "pd_gravity_approx", "pd_gravity", "pid",
+              "pid_saturated", "ilc_gravity", "feedforward_pd", "feedforward_variable_pd", "computed_torque",
+              "computed_torque_pid", "passivity", "robust", "adaptive", "cartesian_pd", "cartesian_pd_variant",
+              "cartesian_fl")
+CARTESIAN = ("cartesian_pd", "cartesian_pd_variant", "cartesian_fl")
+
+
+@pytest.mark.parametrize("law", ISSUE_LAWS)
+def test_each_law_rejects_bad_references_and_saturates(harness, law) -> None:
+    """Per law (issue 4): NaN / wrong-size set-points and trajectories are rejected, the command stays
+    finite; a believed model 100x heavier (or Kp = 1e4) asks for more than the effort limit: clamped."""
+    params = {"law": law, "model.mass_scale": [100], "setpoint.position": [1.0, 0.5]}
+    if law in ("pd", "pid", "pid_saturated", "ilc_gravity"):  # model-free: saturate through the gain
+        params["gains.kp"] = [1e4]
+    h = harness(params)
+    from geometry_msgs.msg import PoseStamped
+
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    bad = JointState(name=JOINTS, position=[float("nan"), 0.0])
+    short = JointState(name=JOINTS[:1], position=[0.0])
+    setpoint_pub = h.sim.create_publisher(JointState, "controller/setpoint", 10)
+    pose_pub = h.sim.create_publisher(PoseStamped, "controller/pose_setpoint", 10)
+    assert wait_for(lambda: setpoint_pub.get_subscription_count() >= 1 and pose_pub.get_subscription_count() >= 1)
+    before = h.ctrl.n_rejected
+    setpoint_pub.publish(bad)
+    setpoint_pub.publish(short)
+    pose = PoseStamped()
+    pose.pose.position.x = float("nan")
+    pose_pub.publish(pose)
+    h.sim.traj_pub.publish(_traj([(1.0, [1.0], [])]))  # one value for two joints
+    assert wait_for(lambda: h.ctrl.n_rejected >= before + 3)
+    cmd = h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0])
+    assert cmd is not None
+    assert wait_for(lambda: h.ctrl.n_rejected >= before + 4)  # the trajectory is checked at the next state
+    assert np.isfinite(cmd.effort).all()
+    limit = RobotModel.from_robot("planar_2r").effort_limit
+    assert np.abs(cmd.effort).max() == pytest.approx(limit.max())  # clamped, exactly at the limit
+    assert h.ctrl.n_clamped_steps >= 1
+    if law not in CARTESIAN:
+        np.testing.assert_allclose(h.ctrl.ref.q, [1.0, 0.5])  # the valid set-point survived
+
+
+def test_integer_gain_overrides_are_accepted_as_floats(harness) -> None:
+    h = harness({"law": "pd", "gains.kp": [100, 50], "gains.kd": [0, 0], "setpoint.position": [1.0, 1.0]})
+    cmd = h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0])
+    assert cmd is not None
+    np.testing.assert_allclose(cmd.effort, [100.0, 50.0], atol=G_TOL)
+
+
+def test_cartesian_law_publishes_ee_pose_and_uses_pose_setpoint(harness) -> None:
+    from geometry_msgs.msg import PoseStamped
+
+    h = harness({"law": "cartesian_pd", "setpoint.pose": [0.9, 0.0, 0.8]})
+    poses: list[PoseStamped] = []
+    h.sim.create_subscription(PoseStamped, "controller/ee_pose", poses.append, 10)
+    assert wait_for(lambda: h.ctrl.pose_pub.get_subscription_count() >= 1)
+    q = np.array([0.3, 0.6])
+    assert h.sim.answer(0.0, q, [0.0, 0.0]) is not None
+    assert wait_for(lambda: len(poses) >= 1)
+    p = RobotModel.from_robot("planar_2r").fk(q)[:3, 3]
+    np.testing.assert_allclose([poses[0].pose.position.x, poses[0].pose.position.y, poses[0].pose.position.z], p,
+                               atol=G_TOL)
+    np.testing.assert_allclose(h.ctrl.ref.x, [0.9, 0.0, 0.8])
+
+
+def test_adaptive_law_publishes_its_estimate(harness) -> None:
+    from std_msgs.msg import Float64MultiArray
+
+    h = harness({"law": "adaptive", "gains.initial_payload": 0.25})
+    est: list[Float64MultiArray] = []
+    h.sim.create_subscription(Float64MultiArray, "controller/estimate", est.append, rosutil.STATE_QOS)
+    assert wait_for(lambda: h.ctrl.estimate_pub.get_subscription_count() >= 1)
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert wait_for(lambda: len(est) >= 1)
+    assert list(est[0].data) == [0.25]
+
+
+def test_reflex_reaction_pushes_along_the_residual(harness) -> None:
+    h = harness({"law": "pd_gravity", "reaction": "reflex", "reflex_gain": 2.0, "hold_kd": [0.0]})
+    model = RobotModel.from_robot("planar_2r")
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    h.sim.res_pub.publish(JointState(name=JOINTS, effort=[3.0, -1.0]))
+    assert wait_for(lambda: np.array_equal(h.ctrl.residual, [3.0, -1.0]))
+    h.sim.coll_pub.publish(Bool(data=True))
+    assert wait_for(lambda: h.ctrl.state == "reacting")
+    cmd = h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0])
+    assert cmd is not None
+    np.testing.assert_allclose(cmd.effort, model.gravity(np.zeros(2)) + 2.0 * np.array([3.0, -1.0]), atol=G_TOL)
