@@ -106,7 +106,7 @@ class RobotModel:
         self._setup(model, path.resolve(), ee_frame, name or str(model.name))
 
     @classmethod
-    def from_robot(cls, robot: str) -> RobotModel:
+    def from_robot(cls, robot: str | Path) -> RobotModel:
         """Build the model of a robot of ``config/robots`` by name (or of a ``.urdf`` path).
 
         The end-effector frame comes from the robot's YAML (``ee_frame``).
@@ -114,6 +114,7 @@ class RobotModel:
         Raises:
             ValueError: unknown robot (``rc2_control.robots.RobotConfigError``) or bad URDF.
         """
+        robot = str(robot)
         if robot.endswith(".urdf"):
             return cls(robot)
         spec = load_robot_spec(robot)
