@@ -91,7 +91,8 @@ class JointStates:
     Attributes:
         t: (N,) header stamps [s].
         stamp_ns: (N,) header stamps [ns] (exact; compare lockstep stamps with these).
-        t_receive: (N,) receive times [s since the epoch] (the bag's message timestamps).
+        t_receive: (N,) receive times [s since the epoch] (float64: about 0.2 µs resolution).
+        receive_ns: (N,) receive times [ns since the epoch] (the bag's message timestamps, exact).
         position, velocity, effort: (N, n) in joint order ``names`` [rad, rad/s, N·m or m, m/s, N];
             NaN where a message left that field (or that joint) empty.
         names: the n joint names.
@@ -100,6 +101,7 @@ class JointStates:
     t: FloatArray
     stamp_ns: IntArray
     t_receive: FloatArray
+    receive_ns: IntArray
     position: FloatArray
     velocity: FloatArray
     effort: FloatArray
@@ -367,7 +369,7 @@ class Bag:
         else:
             stamp_ns, (pos, vel, eff), names = self._joint_states_generic(name)
         return JointStates(t=stamp_ns.astype(np.float64) * 1e-9, stamp_ns=stamp_ns,
-                           t_receive=t_recv.astype(np.float64) * 1e-9,
+                           t_receive=t_recv.astype(np.float64) * 1e-9, receive_ns=t_recv,
                            position=pos, velocity=vel, effort=eff, names=names)
 
     def _joint_states_generic(self, topic: str) -> tuple[IntArray, list[FloatArray], tuple[str, ...]]:
@@ -725,6 +727,7 @@ def reindex(path: str | os.PathLike[str]) -> ReindexReport:
     }
     yaml = YAML(typ="safe")
     yaml.default_flow_style = False
+    yaml.width = 4096  # keep hashes and QoS on one line each
     tmp_meta = bag_dir / "metadata.yaml.tmp"
     with tmp_meta.open("w", encoding="utf8") as fh:
         yaml.dump({"rosbag2_bagfile_information": info}, fh)
