@@ -56,8 +56,8 @@ def rotation_about(axis: FloatArray, angle: float) -> FloatArray:
 
 def _axis_angle(R: FloatArray) -> tuple[FloatArray, float]:
     """Unit axis and angle in [0, pi] of a rotation matrix."""
-    c = max(-1.0, min(1.0, 0.5 * (float(np.trace(R)) - 1.0)))
-    angle = math.acos(c)
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])  # 2 sin(angle) axis
+    angle = math.atan2(0.5 * float(np.linalg.norm(v)), 0.5 * (float(np.trace(R)) - 1.0))
     if angle < 1e-12:
         return np.array([0.0, 0.0, 1.0]), 0.0
     if math.pi - angle < 1e-6:  # near pi: axis from the symmetric part
@@ -66,7 +66,6 @@ def _axis_angle(R: FloatArray) -> tuple[FloatArray, float]:
         j = int(np.argmax(axis))
         axis = B[j] / axis[j]
         return _unit(axis, "axis"), angle
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
     return _unit(v, "axis"), angle
 
 
