@@ -1,0 +1,641 @@
+"""``sim`` node: the pybullet simulator of rc2 over ROS 2 (thin wrapper of :mod:`rc2_sim.physics`).
+
+Publishes ``/joint_states`` (stamp t_k = k / rate_hz; effort = actuator torque actually applied
+during the step that ended at t_k, after the URDF clamp and any fault, friction excluded),
+``/clock`` (every ``clock_every`` steps, about 100 Hz), ``ground_truth/external_wrench`` (every
+step: the external wrench that acted during [t_k, t_k+1), stamped t_k, frame_id = link, force in
+the world frame, torque about that link's origin; zero and frame_id "" when none),
+``camera/image_raw`` (rgb8), ``camera/camera_info``, ``camera/depth/image_raw`` (32FC1, optional)
+and ``/diagnostics``. Subscribes ``/joint_commands`` (JointState by joint name: ``effort`` in torque
+mode, ``velocity`` in the velocity modes) and ``sim/external_wrench`` (WrenchStamped: frame_id =
+link, force in world frame at the link origin plus torque; held until replaced; all zero = remove).
+Services ``sim/reset`` (std_srvs/Trigger: back to the initial state, time runs on) and ``sim/pause``
+(std_srvs/SetBool).
+
+Lockstep (default): state k goes out, the node waits for the /joint_commands whose stamp equals
+state k's stamp (integer ns), applies it, steps, publishes k + 1. A wait longer than
+``lockstep_timeout_s`` (wall) is logged, counted in /diagnostics and handled by the safe
+behaviour for that step. Before step 0 the node waits until ``expected_subscribers`` /joint_states
+subscribers and (lockstep) one /joint_commands publisher are matched. Free-running mode
+(``lockstep:=false``) paces the steps at ``real_time_factor`` and applies the latest valid command.
+
+References:
+    docs/architecture.md (time, lockstep, bad input); 001 Task 2 eqs. (18)-(23) (velocity_pd);
+    002 eq. (174) (friction, actuator faults).
+"""
+
+from __future__ import annotations
+
+import array
+import dataclasses
+import math
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_srvs.srv import SetBool, Trigger
+
+from rc2_bringup import rosutil
+from rc2_control.params import param
+from rc2_control.robots import load_robot_spec, resolve_urdf
+from rc2_sim.camera import PinholeCamera
+from rc2_sim.faults import FAULT_TYPES, ActuatorFault
+from rc2_sim.physics import (
+    COMMAND_MODES,
+    OBSTACLE_SHAPES,
+    SAFE_BEHAVIOURS,
+    WRENCH_FRAMES,
+    ExternalWrench,
+    Obstacle,
+    SafetyGains,
+    Simulation,
+    StepResult,
+)
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Top-level parameters of the sim node.
+
+    Groups with their own dataclass: ``velocity_pd.*``, ``disturbance.*``, ``fault.*``, ``camera.*``,
+    ``obstacle.<name>.*`` (see :data:`PARAMETER_GROUPS`).
+    """
+
+    robot: str = param("planar_2r", "robot name in config/robots (or a .urdf path)")
+    rate_hz: float = param(1000.0, "physics rate [Hz]; state k is stamped k / rate_hz", low=1.0, high=1e5)
+    command_mode: str = param("", "'' = robot default | torque | velocity (ideal kinematic) | velocity_pd "
+                              "(torque robot + inner PD velocity loop + gravity compensation, 001 Task 2)",
+                              choices=("", *COMMAND_MODES))
+    lockstep: bool = param(True, "wait for the command answering each state before stepping")
+    lockstep_timeout_s: float = param(1.0, "wall time to wait for a lockstep command before the safe behaviour [s]",
+                                      low=1e-3, high=3600.0)
+    expected_subscribers: int = param(1, "/joint_states subscribers to match before step 0", low=0, high=1000)
+    real_time_factor: float = param(1.0, "free-running pace: sim s per wall s (0 = as fast as possible)",
+                                    low=0.0, high=1e6)
+    safe_behaviour: str = param("hold", "on command timeout: hold | zero_torque | brake", choices=SAFE_BEHAVIOURS)
+    command_timeout_s: float = param(0.5, "sim time without a valid command before the safe behaviour "
+                                     "[s] (0 = never)", low=0.0)
+    hold_kp: float = param(200.0, "hold: tau = g(q) + kp (q_hold - q) - kd qd, kp [N m/rad]", low=0.0)
+    hold_kd: float = param(30.0, "hold: kd [N m s/rad]", low=0.0)
+    brake_damping: float = param(10.0, "brake: tau = -b qd, b [N m s/rad]", low=0.0)
+    initial_position: tuple[float, ...] = param((), "initial q [rad or m] (() = zeros)")
+    initial_velocity: tuple[float, ...] = param((), "initial qd [rad/s or m/s] (() = zeros)")
+    viscous_friction: tuple[float, ...] = param((), "viscous friction Fv per joint [N m s/rad] (() = robot YAML)",
+                                                low=0.0)
+    coulomb_friction: tuple[float, ...] = param((), "Coulomb friction Fc per joint [N m] (() = none)", low=0.0)
+    gravity: tuple[float, ...] = param((0.0, 0.0, -9.81), "world gravity [m/s^2]")
+    max_time_s: float = param(0.0, "stop (exit 0) when sim time reaches this [s] (0 = unlimited)", low=0.0)
+    clock_every: int = param(10, "publish /clock every N steps (about 100 Hz at 1 kHz)", low=1, high=1_000_000)
+    obstacles: tuple[str, ...] = param((), "names of static obstacles, each configured under obstacle.<name>.*")
+
+
+@dataclass(frozen=True)
+class VelocityPdParams:
+    """Inner velocity loop of ``command_mode: velocity_pd`` (``velocity_pd.*``), 001 eqs. (18)-(23)."""
+
+    kp: tuple[float, ...] = param((), "Kp per joint [N m s/rad] (() = (200, 30, 30...), stable at 1 kHz)", low=0.0)
+    kd: tuple[float, ...] = param((), "Kd per joint [N m s^2/rad] (() = 0)", low=0.0)
+
+
+@dataclass(frozen=True)
+class DisturbanceParams:
+    """A scripted external force (``disturbance.*``)."""
+
+    link: str = param("", "link the force acts on ('' = none)")
+    force: tuple[float, ...] = param((0.0, 0.0, 0.0), "force xyz [N]")
+    point: tuple[float, ...] = param((0.0, 0.0, 0.0), "application point xyz in the link frame [m]")
+    frame: str = param("world", "force expressed in 'world' or 'link' (rotating with the link)",
+                       choices=WRENCH_FRAMES)
+    start_s: float = param(0.0, "sim time the force starts [s]", low=0.0)
+    end_s: float = param(1e9, "sim time the force ends [s]", low=0.0)
+
+
+@dataclass(frozen=True)
+class FaultParams:
+    """An actuator fault (``fault.*``), 002 §20.1."""
+
+    joint: str = param("", "faulty joint name ('' = none)")
+    type: str = param("none", "none | total | partial (u = eps u) | saturation (|u| <= value) | bias (u + value)",
+                      choices=FAULT_TYPES)
+    start_s: float = param(0.0, "sim time the fault appears [s]", low=0.0)
+    value: float = param(0.0, "partial: efficiency eps in [0, 1]; saturation: |u| limit; bias: added input")
+
+
+@dataclass(frozen=True)
+class CameraParams:
+    """Pinhole camera (``camera.*``); pose = optical frame (z forward, x right, y down) in the parent."""
+
+    enabled: bool = param(False, "render and publish camera/image_raw and camera/camera_info")
+    rate_hz: float = param(30.0, "image rate [Hz] (sim time)", low=0.01, high=1e4)
+    width: int = param(320, "image width [px]", low=1, high=4096)
+    height: int = param(240, "image height [px]", low=1, high=4096)
+    fx: float = param(300.0, "focal length x [px]", low=1e-6)
+    fy: float = param(300.0, "focal length y [px]", low=1e-6)
+    cx: float = param(160.0, "principal point x [px]")
+    cy: float = param(120.0, "principal point y [px]")
+    link: str = param("", "parent link ('' = fixed in the world)")
+    xyz: tuple[float, ...] = param((0.0, -3.0, 0.0), "optical frame position in the parent [m]")
+    rpy: tuple[float, ...] = param((-math.pi / 2, 0.0, 0.0), "optical frame roll-pitch-yaw in the parent [rad] "
+                                   "(default: looking along world +y at the x-z plane)")
+    depth: bool = param(False, "also publish camera/depth/image_raw (32FC1, metres)")
+
+
+@dataclass(frozen=True)
+class ObstacleParams:
+    """One static obstacle (``obstacle.<name>.*``)."""
+
+    shape: str = param("box", "box | sphere | cylinder (axis along world z)", choices=OBSTACLE_SHAPES)
+    position: tuple[float, ...] = param((0.0, 0.0, 0.0), "centre xyz in the world [m]")
+    size: tuple[float, ...] = param((0.1, 0.1, 0.1), "box full sizes xyz [m]", low=0.0)
+    radius: float = param(0.05, "sphere / cylinder radius [m]", low=0.0)
+    length: float = param(0.1, "cylinder length [m]", low=0.0)
+
+
+#: parameter groups of the node: prefix -> dataclass (``obstacle.<name>.`` uses ObstacleParams)
+PARAMETER_GROUPS: dict[str, type[Any]] = {
+    "": SimParams, "velocity_pd.": VelocityPdParams, "disturbance.": DisturbanceParams, "fault.": FaultParams,
+    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams,
+}
+
+
+def _darr(values: Any) -> array.array[float]:
+    return array.array("d", np.asarray(values, dtype=float).tobytes())
+
+
+class _Stopped(Exception):
+    """The node is shutting down while the loop waits."""
+
+
+class SimNode(Node):
+    """The simulator node; the stepping loop runs in :meth:`run` (main thread), callbacks in an executor thread."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("sim", **kwargs)
+        self.log = self.get_logger()  # type: ignore[no-untyped-call]
+        self.p: SimParams = rosutil.declare_params(self, SimParams)
+        self.vp: VelocityPdParams = rosutil.declare_params(self, VelocityPdParams, "velocity_pd.")
+        self.dp: DisturbanceParams = rosutil.declare_params(self, DisturbanceParams, "disturbance.")
+        self.fp: FaultParams = rosutil.declare_params(self, FaultParams, "fault.")
+        self.cp: CameraParams = rosutil.declare_params(self, CameraParams, "camera.")
+        obstacles = []
+        for name in self.p.obstacles:
+            op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
+            obstacles.append((name, op))
+        self.sim = self._build_sim(obstacles)
+        self.dt = 1.0 / self.p.rate_hz
+        n = self.sim.n
+        self.n = n
+        self.mode = self.sim.command_mode
+        self.joint_index = {name: i for i, name in enumerate(self.sim.joint_names)}
+
+        self.throttle = rosutil.Throttle(2.0)
+        self.diag = rosutil.Diagnostics(self, hardware_id=f"pybullet:{self.p.robot}")
+        self.counts: dict[str, int] = {"lockstep_timeouts": 0, "rejected": 0, "clamped_steps": 0, "safe_steps": 0,
+                                       "stale_commands": 0, "rejected_wrenches": 0}
+        self.last_reject = ""
+
+        self.state_pub = self.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
+        self.clock_pub = self.create_publisher(Clock, "/clock", rosutil.CLOCK_QOS)
+        self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench", rosutil.STATE_QOS)
+        self.cmd_sub = self.create_subscription(JointState, "/joint_commands", self.on_command, rosutil.STATE_QOS)
+        self.create_subscription(WrenchStamped, "sim/external_wrench", self.on_wrench, 10)
+        self.create_service(Trigger, "sim/reset", self.on_reset)
+        self.create_service(SetBool, "sim/pause", self.on_pause)
+        self.camera: PinholeCamera | None = None
+        if self.cp.enabled:
+            self.camera = PinholeCamera(self.cp.width, self.cp.height, self.cp.fx, self.cp.fy, self.cp.cx, self.cp.cy)
+            self.image_pub = self.create_publisher(Image, "camera/image_raw", 10)
+            self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", 10)
+            self.depth_pub = self.create_publisher(Image, "camera/depth/image_raw", 10) if self.cp.depth else None
+            self.camera_every = max(1, round(self.p.rate_hz / self.cp.rate_hz))
+
+        # lockstep hand-over between the command callback (executor thread) and the loop (main thread)
+        self._lock = threading.Lock()
+        self._answered = threading.Event()
+        self._expected_ns = -1
+        self._answer: np.ndarray | None = None  # the valid command answering the expected stamp
+        self._latest: np.ndarray = np.zeros(n)  # last valid command
+        self._latest_t = 0.0  # sim time at which the last valid command arrived
+        self._have_command = False
+        self._reset_requested = False
+        self._paused = False
+        self._stop = threading.Event()
+
+        # pre-allocated messages
+        self.state_msg = JointState()
+        self.state_msg.name = list(self.sim.joint_names)
+        self.clock_msg = Clock()
+        self.wrench_msg = WrenchStamped()
+        self.log.info(
+            f"robot {self.p.robot}: {n} joints {self.sim.joint_names}, mode {self.mode}, {self.p.rate_hz:g} Hz, "
+            f"{'lockstep' if self.p.lockstep else f'free-running x{self.p.real_time_factor:g}'}")
+
+    # --- construction ------------------------------------------------------------------------------
+
+    def _build_sim(self, obstacles: list[tuple[str, ObstacleParams]]) -> Simulation:
+        p = self.p
+        name = self.get_name()
+        try:
+            urdf = resolve_urdf(p.robot)
+            spec = None if p.robot.endswith(".urdf") else load_robot_spec(p.robot)
+            mode = p.command_mode or (spec.command_mode if spec else "torque")
+            viscous = p.viscous_friction or (spec.viscous_friction if spec else ())
+            obs = []
+            for o_name, o in obstacles:
+                if len(o.position) != 3:
+                    raise ValueError(f"obstacle.{o_name}.position must have 3 values, got {list(o.position)}")
+                if len(o.size) != 3:
+                    raise ValueError(f"obstacle.{o_name}.size must have 3 values, got {list(o.size)}")
+                obs.append(Obstacle(o_name, o.shape, (o.position[0], o.position[1], o.position[2]),
+                                    size=(o.size[0], o.size[1], o.size[2]), radius=o.radius, length=o.length))
+            if len(p.gravity) != 3:
+                raise ValueError(f"gravity must have 3 values, got {list(p.gravity)}")
+            sim = Simulation(
+                urdf, dt=1.0 / p.rate_hz, gravity=(p.gravity[0], p.gravity[1], p.gravity[2]), command_mode=mode,
+                viscous_friction=viscous, coulomb_friction=p.coulomb_friction, obstacles=obs,
+                velocity_pd_kp=self.vp.kp, velocity_pd_kd=self.vp.kd, initial_position=p.initial_position,
+                initial_velocity=p.initial_velocity,
+                safety=SafetyGains(p.hold_kp, p.hold_kd, p.brake_damping),
+            )
+        except ValueError as exc:
+            raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
+        try:
+            d = self.dp
+            if d.link:
+                if len(d.force) != 3 or len(d.point) != 3:
+                    raise ValueError("disturbance.force and disturbance.point need 3 values each")
+                sim.set_wrench("parameters", ExternalWrench(
+                    d.link, (d.force[0], d.force[1], d.force[2]), (d.point[0], d.point[1], d.point[2]),
+                    frame=d.frame, start_s=d.start_s, end_s=d.end_s))
+            f = self.fp
+            if f.joint or f.type != "none":
+                if f.joint not in sim.joint_names:
+                    raise ValueError(f"fault.joint {f.joint!r} is not one of {sim.joint_names}")
+                sim.add_fault(ActuatorFault(sim.joint_names.index(f.joint), f.type, f.start_s, f.value))
+            if self.cp.enabled:
+                if len(self.cp.xyz) != 3 or len(self.cp.rpy) != 3:
+                    raise ValueError("camera.xyz and camera.rpy need 3 values each")
+                if self.cp.link:
+                    sim.link_index(self.cp.link)
+        except ValueError as exc:
+            sim.close()
+            raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
+        return sim
+
+    def close(self) -> None:
+        """Release pybullet (called by run_node before the node is destroyed)."""
+        self._stop.set()
+        self.sim.close()
+
+    # --- callbacks (executor thread) ----------------------------------------------------------------
+
+    def _reject(self, what: str, t_s: float) -> None:
+        self.counts["rejected"] += 1
+        self.last_reject = what
+        if self.throttle("reject"):
+            self.log.error(f"/joint_commands rejected ({self.counts['rejected']} so far): {what}; "
+                                    "keeping the last valid command")
+        self.diag.set("warn", f"command rejected: {what}", t_s, rejected=self.counts["rejected"])
+
+    def parse_command(self, msg: JointState) -> np.ndarray:
+        """The command vector of a /joint_commands message, in joint order.
+
+        Raises:
+            ValueError: naming what is wrong (field, size, names, non-finite values).
+        """
+        field = "effort" if self.mode == "torque" else "velocity"
+        values = getattr(msg, field)
+        names = list(msg.name)
+        if len(values) == 0:
+            raise ValueError(f"empty '{field}' field ({self.mode} mode)")
+        if names:
+            if len(names) != len(values):
+                raise ValueError(f"{len(names)} names but {len(values)} {field} values")
+            unknown = [nm for nm in names if nm not in self.joint_index]
+            if unknown:
+                raise ValueError(f"unknown joint names {unknown} (joints: {self.sim.joint_names})")
+            if len(set(names)) != len(names):
+                raise ValueError(f"duplicate joint names {names}")
+            if len(names) != self.n:
+                missing = [nm for nm in self.sim.joint_names if nm not in names]
+                raise ValueError(f"wrong length: {len(names)} joints given, missing {missing}")
+            u = np.empty(self.n)
+            for nm, v in zip(names, values):
+                u[self.joint_index[nm]] = v
+        else:
+            if len(values) != self.n:
+                raise ValueError(f"wrong length: {len(values)} {field} values for {self.n} joints (and no names)")
+            u = np.array(values, dtype=float)
+        if not np.all(np.isfinite(u)):
+            raise ValueError(f"non-finite {field} values {u.tolist()}")
+        return u
+
+    def on_command(self, msg: JointState) -> None:
+        stamp = rosutil.stamp_ns(msg.header.stamp)
+        t_s = self.sim.t
+        try:
+            u: np.ndarray | None = self.parse_command(msg)
+        except ValueError as exc:
+            self._reject(str(exc), t_s)
+            u = None
+        with self._lock:
+            if u is not None:
+                self._latest = u
+                self._latest_t = t_s
+                self._have_command = True
+            if self.p.lockstep:
+                if stamp == self._expected_ns:
+                    self._answer = u
+                    self._answered.set()
+                else:
+                    self.counts["stale_commands"] += 1
+
+    def on_wrench(self, msg: WrenchStamped) -> None:
+        f, m = msg.wrench.force, msg.wrench.torque
+        force = (float(f.x), float(f.y), float(f.z))
+        torque = (float(m.x), float(m.y), float(m.z))
+        try:
+            if not all(math.isfinite(v) for v in force + torque):
+                raise ValueError(f"non-finite wrench {force + torque}")
+            if not any(force + torque):
+                with self._lock:
+                    self.sim.set_wrench("topic", None)
+                return
+            w = ExternalWrench(msg.header.frame_id, force, torque=torque)
+            self.sim.link_index(w.link)
+        except ValueError as exc:
+            self.counts["rejected_wrenches"] += 1
+            if self.throttle("wrench"):
+                self.log.error(f"sim/external_wrench rejected: {exc}")
+            self.diag.set("warn", f"external wrench rejected: {exc}", self.sim.t,
+                          rejected_wrenches=self.counts["rejected_wrenches"])
+            return
+        with self._lock:
+            self.sim.set_wrench("topic", w)
+
+    def on_reset(self, _req: Trigger.Request, resp: Trigger.Response) -> Trigger.Response:
+        self._reset_requested = True
+        resp.success = True
+        resp.message = "state reset to the initial state at the next step"
+        return resp
+
+    def on_pause(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
+        self._paused = bool(req.data)
+        resp.success = True
+        resp.message = "paused" if self._paused else "running"
+        return resp
+
+    # --- publishing ---------------------------------------------------------------------------------
+
+    def publish_state(self, effort: np.ndarray) -> None:
+        msg = self.state_msg
+        msg.header.stamp = rosutil.s_to_stamp(self.sim.t)
+        msg.position = _darr(self.sim.q)
+        msg.velocity = _darr(self.sim.qd)
+        msg.effort = _darr(effort)
+        self.state_pub.publish(msg)
+
+    def publish_wrench(self, t_s: float, res: StepResult) -> None:
+        w = self.wrench_msg
+        w.header.stamp = rosutil.s_to_stamp(t_s)
+        w.header.frame_id = res.wrench.link
+        f, m = res.wrench.force, res.wrench.torque
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = float(f[0]), float(f[1]), float(f[2])
+        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = float(m[0]), float(m[1]), float(m[2])
+        self.wrench_pub.publish(w)
+
+    def publish_clock(self) -> None:
+        self.clock_msg.clock = rosutil.s_to_stamp(self.sim.t)
+        self.clock_pub.publish(self.clock_msg)
+
+    def publish_camera(self) -> None:
+        assert self.camera is not None
+        cam, cp = self.camera, self.cp
+        T = self.sim.camera_pose(cp.link, cp.xyz, cp.rpy)
+        rgb, depth = self.sim.render(cam, T)
+        stamp = rosutil.s_to_stamp(self.sim.t)
+        frame = "camera_optical"
+        img = Image()
+        img.header.stamp, img.header.frame_id = stamp, frame
+        img.height, img.width, img.encoding = cam.height, cam.width, "rgb8"
+        img.is_bigendian, img.step = 0, 3 * cam.width
+        img.data = rgb.tobytes()
+        self.image_pub.publish(img)
+        info = CameraInfo()
+        info.header.stamp, info.header.frame_id = stamp, frame
+        info.height, info.width = cam.height, cam.width
+        info.distortion_model = "plumb_bob"
+        info.d = [0.0] * 5
+        info.k = cam.K.reshape(-1).tolist()
+        info.r = np.eye(3).reshape(-1).tolist()
+        info.p = np.hstack([cam.K, np.zeros((3, 1))]).reshape(-1).tolist()
+        self.info_pub.publish(info)
+        if self.depth_pub is not None:
+            d = Image()
+            d.header.stamp, d.header.frame_id = stamp, frame
+            d.height, d.width, d.encoding, d.is_bigendian, d.step = cam.height, cam.width, "32FC1", 0, 4 * cam.width
+            d.data = depth.astype("<f4").tobytes()
+            self.depth_pub.publish(d)
+
+    def update_diagnostics(self, t_s: float) -> None:
+        self.diag.update(t_s=f"{t_s:.6f}", steps=self.sim.k, mode=self.mode, **self.counts,
+                         last_reject=self.last_reject, faults=[f"{self.sim.joint_names[f.joint]}:{f.type}"
+                                                               for f in self.sim.faults if f.active(t_s)])
+        self.diag.tick(t_s)
+
+    # --- the stepping loop (main thread) --------------------------------------------------------------
+
+    def _running(self) -> bool:
+        return self.context.ok() and not self._stop.is_set()
+
+    def wait_for_graph(self) -> bool:
+        """Block until the expected /joint_states subscribers (and, in lockstep, a command publisher) match."""
+        need_pub = self.p.lockstep
+        t0 = time.monotonic()
+        next_log = t0 + 5.0
+        while self._running():
+            subs = self.state_pub.get_subscription_count()
+            pubs = self.cmd_sub.get_publisher_count()
+            if subs >= self.p.expected_subscribers and (not need_pub or pubs >= 1):
+                self.log.info(f"graph ready ({subs} /joint_states subscribers, {pubs} command "
+                                       f"publishers) after {time.monotonic() - t0:.2f} s")
+                return True
+            if time.monotonic() > next_log:
+                next_log += 10.0
+                self.log.info(
+                    f"waiting for {self.p.expected_subscribers} /joint_states subscribers (have {subs})"
+                    + (f" and a /joint_commands publisher (have {pubs}); set lockstep:=false to free-run"
+                       if need_pub else ""))
+            time.sleep(0.005)
+        return False
+
+    def _command_for_step(self) -> tuple[np.ndarray, str | None]:
+        """The command to apply this step, and the safe behaviour replacing it (or None)."""
+        t_s = self.sim.t
+        if self.p.lockstep:
+            deadline = time.monotonic() + self.p.lockstep_timeout_s
+            while not self._answered.wait(0.05):
+                if not self._running():
+                    raise _Stopped()
+                if time.monotonic() >= deadline:
+                    self.counts["lockstep_timeouts"] += 1
+                    if self.throttle("lockstep"):
+                        self.log.warning(
+                            f"no /joint_commands for the state at t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s "
+                            f"({self.counts['lockstep_timeouts']} timeouts so far): safe behaviour "
+                            f"'{self.p.safe_behaviour}' for this step")
+                    self.diag.set("warn", "lockstep timeout: safe behaviour", t_s,
+                                  lockstep_timeouts=self.counts["lockstep_timeouts"])
+                    self.diag.publish(t_s)  # at most once per lockstep_timeout_s of wall time
+                    return self._latest, self.p.safe_behaviour
+        with self._lock:
+            u = self._latest
+            stale = t_s - self._latest_t if self._have_command else t_s
+        if self.p.command_timeout_s > 0 and stale > self.p.command_timeout_s + 0.5 * self.dt:
+            if self.throttle("command_timeout"):
+                self.log.warning(f"no valid command for {stale:.3f} s (> command_timeout_s "
+                                          f"{self.p.command_timeout_s}): safe behaviour '{self.p.safe_behaviour}'")
+            self.diag.set("warn", f"command timeout: {self.p.safe_behaviour}", t_s)
+            return u, self.p.safe_behaviour
+        return u, None
+
+    def run(self) -> None:
+        """Publish state 0, then step until shutdown (or ``max_time_s``)."""
+        try:
+            self._run()
+        except _Stopped:
+            pass
+
+    def _run(self) -> None:
+        if not self.wait_for_graph():
+            return
+        p = self.p
+        res: StepResult | None = None
+        effort = np.zeros(self.n)
+        wall0 = time.monotonic()
+        t_wall_origin = 0.0
+        safe_active = False
+        while self._running():
+            t_s = self.sim.t
+            if self._reset_requested:
+                with self._lock:
+                    self.sim.reset()
+                self._reset_requested = False
+            with self._lock:
+                self._answered.clear()
+                self._answer = None
+                self._expected_ns = rosutil.stamp_ns(rosutil.s_to_stamp(t_s))
+            self.publish_state(effort)
+            if res is not None:
+                self.publish_wrench(t_s - self.dt, res)
+            if self.sim.k % p.clock_every == 0:
+                self.publish_clock()
+            if self.camera is not None and self.sim.k % self.camera_every == 0:
+                self.publish_camera()
+            self.update_diagnostics(t_s)
+            if p.max_time_s > 0 and t_s >= p.max_time_s - 0.5 * self.dt:
+                self.publish_clock()
+                self.log.info(f"max_time_s {p.max_time_s} reached after {self.sim.k} steps")
+                return
+            while self._paused and self._running():
+                time.sleep(0.01)
+                wall0, t_wall_origin = time.monotonic(), t_s
+            u, safe = self._command_for_step()
+            if safe is not None:
+                self.counts["safe_steps"] += 1
+                safe_active = True
+            elif safe_active:
+                safe_active = False
+                self.diag.set("ok", "commands flowing", t_s)
+            with self._lock:
+                res = self.sim.step(u, safe)
+            effort = res.effort
+            if bool(np.any(res.clamped)):
+                self.counts["clamped_steps"] += 1
+                if self.throttle("clamp"):
+                    self.log.warning(
+                        f"command beyond the URDF limits clamped at t = {t_s:.4f} s on "
+                        f"{[nm for nm, c in zip(self.sim.joint_names, res.clamped) if c]} "
+                        f"({self.counts['clamped_steps']} clamped steps so far)")
+                self.diag.set("warn", "command clamped to the URDF limits", t_s,
+                              clamped_steps=self.counts["clamped_steps"])
+            if not p.lockstep and p.real_time_factor > 0:
+                target = wall0 + (self.sim.t - t_wall_origin) / p.real_time_factor
+                delay = target - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+
+
+def spin(node: Node) -> None:
+    """Run the executor in a thread (callbacks, services) and the stepping loop here."""
+    assert isinstance(node, SimNode)
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+
+    def _spin() -> None:
+        try:
+            executor.spin()
+        except (ExternalShutdownException, KeyboardInterrupt):
+            pass
+        except Exception as exc:  # keep the loop from hanging on an unexpected executor error
+            node.log.error(f"executor stopped: {exc!r}")
+            node._stop.set()
+
+    thread = threading.Thread(target=_spin, name="sim-executor", daemon=True)
+    thread.start()
+    try:
+        node.run()
+    finally:
+        node._stop.set()
+        executor.shutdown(timeout_sec=1.0)
+        thread.join(timeout=1.0)
+
+
+def _help() -> str:
+    lines = ["usage: rc2 sim [--robot NAME] [--ros-args -p NAME:=VALUE ...]", "",
+             "The pybullet simulator node 'sim' (see rc2_sim/nodes/sim_node.py). Parameters:"]
+    for prefix, cls in PARAMETER_GROUPS.items():
+        lines.append("")
+        lines.append(f"  [{prefix.rstrip('.') or 'sim'}] {(cls.__doc__ or '').splitlines()[0]}")
+        for f in dataclasses.fields(cls):
+            default = list(f.default) if isinstance(f.default, tuple) else f.default
+            lines.append(f"    {prefix + f.name:28s} {default!r:24s} {f.metadata.get('description', '')}")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``rc2 sim [--robot NAME] [--ros-args ...]`` and ``python -m rc2_sim.nodes.sim_node``."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    ros_args_at = args.index("--ros-args") if "--ros-args" in args else len(args)
+    head, tail = args[:ros_args_at], args[ros_args_at:]
+    if "-h" in head or "--help" in head:
+        sys.stdout.write(_help())
+        return 0
+    extra: list[str] = []
+    i = 0
+    while i < len(head):
+        a = head[i]
+        if a == "--robot" and i + 1 < len(head):
+            extra += ["-p", f"robot:={head[i + 1]}"]
+            i += 2
+        elif a.startswith("--robot="):
+            extra += ["-p", f"robot:={a.split('=', 1)[1]}"]
+            i += 1
+        else:
+            sys.stderr.write(f"rc2 sim: unknown argument {a!r} (try --help)\n")
+            return 2
+    if extra:
+        tail = (tail or ["--ros-args"]) + extra
+    return rosutil.run_node(SimNode, ["rc2_sim", *tail], spin=spin)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,362 @@
+"""The sim node in-process: lockstep against forward dynamics, bad input, clamping, timeouts, faults, camera.
+
+A private rclpy context holds the sim node (its stepping loop in a thread, as ``spin`` runs it) and a
+small driver node that answers every state. Every wait is bounded. ROS_DOMAIN_ID from the sim range
+(1-9): 1 or 2 depending on the pytest-xdist worker; localhost discovery.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+
+_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_DOMAIN_ID"] = str(1 + _WORKER % 2)
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
+from rc2_bringup import rosutil
+from rc2_control.model import RobotModel
+from rc2_sim.nodes.sim_node import SimNode, spin
+
+WAIT_S = 15.0  # discovery + a few hundred lockstep steps on a loaded 2-core machine
+# The node publishes float64 states computed by pybullet, which integrates the same model as
+# Pinocchio's ABA with the same semi-implicit Euler step: agreement is at round-off (~1e-15).
+FD_TOL = 1e-9
+DT = 1e-3
+JOINTS = ["joint1", "joint2"]
+
+Policy = Callable[[int, JointState], "JointState | None"]
+
+
+def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.002) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(period)
+    return cond()
+
+
+def command(stamp: Any, values: list[float], names: list[str] | None = None, field: str = "effort") -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(JOINTS if names is None else names)
+    setattr(msg, field, [float(v) for v in values])
+    return msg
+
+
+class Driver(Node):
+    """Answers each /joint_states with ``policy(k, state)`` (None = no answer); records what it sees."""
+
+    def __init__(self, context: Context, policy: Policy) -> None:
+        super().__init__("driver", context=context)
+        self.policy = policy
+        self.states: list[JointState] = []
+        self.clocks: list[Clock] = []
+        self.wrenches: list[WrenchStamped] = []
+        self.diags: list[DiagnosticArray] = []
+        self.images: list[Image] = []
+        self.infos: list[CameraInfo] = []
+        self.pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
+        self.wrench_pub = self.create_publisher(WrenchStamped, "sim/external_wrench", 10)
+        self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
+        self.create_subscription(Clock, "/clock", self.clocks.append, rosutil.CLOCK_QOS)
+        self.create_subscription(WrenchStamped, "ground_truth/external_wrench", self.wrenches.append,
+                                 rosutil.STATE_QOS)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self.diags.append, 100)
+        self.create_subscription(Image, "camera/image_raw", self.images.append, 10)
+        self.create_subscription(CameraInfo, "camera/camera_info", self.infos.append, 10)
+
+    def on_state(self, msg: JointState) -> None:
+        k = len(self.states)
+        self.states.append(msg)
+        reply = self.policy(k, msg)
+        if reply is not None:
+            self.pub.publish(reply)
+
+    def diag_values(self) -> dict[str, str]:
+        """Key/values of the sim's latest diagnostics status."""
+        for arr in reversed(self.diags):
+            for st in arr.status:
+                if st.name == "sim":
+                    return {kv.key: kv.value for kv in st.values} | {"_message": st.message}
+        return {}
+
+
+class Harness:
+    def __init__(self, params: dict[str, Any], policy: Policy) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        self.sim = SimNode(context=self.context, parameter_overrides=overrides)
+        self.driver = Driver(self.context, policy)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.driver)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+        self.sim_thread = threading.Thread(target=spin, args=(self.sim,), daemon=True)
+        self.sim_thread.start()
+
+    def states_until(self, n: int, timeout: float = WAIT_S) -> list[JointState]:
+        assert wait_for(lambda: len(self.driver.states) >= n, timeout), (
+            f"only {len(self.driver.states)} of {n} states")
+        return self.driver.states[:n]
+
+    def close(self) -> None:
+        self.sim._stop.set()
+        self.sim_thread.join(3.0)
+        assert not self.sim_thread.is_alive(), "sim loop did not stop"
+        self.executor.shutdown(timeout_sec=2.0)
+        self.thread.join(3.0)
+        assert not self.thread.is_alive()
+        self.sim.close()
+        self.sim.destroy_node()
+        self.driver.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def harness() -> Iterator[Callable[..., Harness]]:
+    made: list[Harness] = []
+
+    def make(params: dict[str, Any], policy: Policy) -> Harness:
+        h = Harness(params, policy)
+        made.append(h)
+        return h
+
+    yield make
+    for h in made:
+        h.close()
+
+
+def arrays(states: list[JointState]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    t = np.array([rosutil.stamp_ns(s.header.stamp) for s in states]) * 1e-9
+    return (t, np.array([s.position for s in states]), np.array([s.velocity for s in states]),
+            np.array([s.effort for s in states]))
+
+
+def torque_policy(fn: Callable[[int], list[float]], until: int = 10**9) -> Policy:
+    return lambda k, s: command(s.header.stamp, fn(k)) if k < until else None
+
+
+# --- lockstep against the model ---------------------------------------------------------------------
+
+
+def test_lockstep_states_follow_forward_dynamics(harness) -> None:
+    """Issue 2: drive the sim with a test publisher in lockstep, check the states against forward_dynamics."""
+    model = RobotModel.from_robot("planar_2r")
+    n_steps = 300
+
+    def tau(k: int) -> list[float]:
+        return [3.0 * math.sin(0.02 * k), -1.0 + 0.01 * k]
+
+    h = harness({"robot": "planar_2r", "initial_position": [0.2, -0.4], "viscous_friction": [0.1, 0.1]},
+                torque_policy(tau))
+    t, q, qd, eff = arrays(h.states_until(n_steps + 1))
+    # stamps t_k = k dt exactly (integer nanoseconds)
+    assert [rosutil.stamp_ns(s.header.stamp) for s in h.driver.states[: n_steps + 1]] == [
+        k * 1_000_000 for k in range(n_steps + 1)]
+    np.testing.assert_array_equal(q[0], [0.2, -0.4])
+    np.testing.assert_array_equal(eff[0], [0.0, 0.0])  # nothing applied before step 0
+    fv = np.array([0.1, 0.1])  # 001 free-swing friction, explicit, excluded from the effort
+    for k in range(n_steps):
+        np.testing.assert_array_equal(eff[k + 1], tau(k))  # effort = actuator torque applied in step k
+        qdd = model.forward_dynamics(q[k], qd[k], eff[k + 1] - fv * qd[k])
+        qd_next = qd[k] + DT * qdd
+        assert np.max(np.abs(qd[k + 1] - qd_next)) < FD_TOL, k
+        assert np.max(np.abs(q[k + 1] - (q[k] + DT * qd_next))) < FD_TOL, k
+    assert np.max(np.abs(q[-1] - q[0])) > 0.05  # it moved
+
+
+def test_clock_is_published_every_clock_every_steps(harness) -> None:
+    h = harness({"robot": "pendulum", "clock_every": 10}, lambda k, s: command(s.header.stamp, [0.0], ["joint1"]))
+    h.states_until(105)
+    assert wait_for(lambda: len(h.driver.clocks) >= 11)
+    ns = [rosutil.stamp_ns(c.clock) for c in h.driver.clocks[:11]]
+    assert ns == [k * 10_000_000 for k in range(11)]  # 100 Hz of sim time at 1 kHz physics
+
+
+# --- bad input ---------------------------------------------------------------------------------------
+
+
+BAD_COMMANDS: list[tuple[str, Callable[[Any], JointState], str]] = [
+    ("nan", lambda st: command(st, [float("nan"), 1.0]), "non-finite"),
+    ("inf", lambda st: command(st, [float("inf"), 1.0]), "non-finite"),
+    ("wrong_length", lambda st: command(st, [1.0, 2.0, 3.0], ["joint1", "joint2", "joint3"]), "unknown joint"),
+    ("too_short", lambda st: command(st, [1.0], ["joint1"]), "wrong length"),
+    ("unnamed_short", lambda st: command(st, [1.0], []), "wrong length"),
+    ("unknown_name", lambda st: command(st, [1.0, 2.0], ["joint1", "elbow"]), "unknown joint"),
+    ("empty", lambda st: command(st, [], []), "empty"),
+]
+
+
+@pytest.mark.parametrize(("case", "make_bad", "reason"), BAD_COMMANDS, ids=[c[0] for c in BAD_COMMANDS])
+def test_bad_command_is_rejected_and_last_valid_kept(harness, case: str, make_bad, reason: str) -> None:
+    good = [2.0, -1.0]
+
+    def policy(k: int, s: JointState) -> JointState | None:
+        if k < 5:
+            return command(s.header.stamp, good)
+        if k < 10:
+            return make_bad(s.header.stamp)
+        return command(s.header.stamp, [0.5, 0.5])
+
+    h = harness({"robot": "planar_2r"}, policy)
+    _t, _q, _qd, eff = arrays(h.states_until(13))
+    for k in range(6, 11):  # states after the steps answered with a bad command: last valid kept
+        np.testing.assert_array_equal(eff[k], good)
+    np.testing.assert_array_equal(eff[11], [0.5, 0.5])  # a valid command is taken again at once
+    assert h.sim.counts["rejected"] == 5
+    assert reason in h.sim.last_reject
+    if case == "nan":  # /diagnostics says so (republished once per second of sim time: checked once)
+        assert wait_for(lambda: h.driver.diag_values().get("rejected") == "5")
+        assert reason in h.driver.diag_values().get("last_reject", "")
+
+
+def test_permuted_names_are_reordered(harness) -> None:
+    h = harness({"robot": "planar_2r"}, lambda k, s: command(s.header.stamp, [7.0, 3.0], ["joint2", "joint1"]))
+    _t, _q, _qd, eff = arrays(h.states_until(3))
+    np.testing.assert_array_equal(eff[2], [3.0, 7.0])
+
+
+def test_effort_beyond_limit_is_clamped_and_reported(harness) -> None:
+    h = harness({"robot": "planar_2r"}, lambda k, s: command(s.header.stamp, [250.0, -1e9]))
+    _t, _q, _qd, eff = arrays(h.states_until(4))
+    np.testing.assert_array_equal(eff[1], [100.0, -100.0])  # URDF effort limits of planar_2r
+    assert h.sim.counts["clamped_steps"] >= 3
+    assert wait_for(lambda: "clamped" in h.driver.diag_values().get("_message", ""))
+
+
+# Lockstep timeout: the wait is 0.05 s of wall time per step; a few steps must go by in well under WAIT_S.
+LOCKSTEP_TIMEOUT_S = 0.05
+
+
+@pytest.mark.parametrize("behaviour", ["zero_torque", "brake", "hold"])
+def test_lockstep_timeout_applies_the_safe_behaviour(harness, behaviour: str) -> None:
+    model = RobotModel.from_robot("planar_2r")
+    h = harness({"robot": "planar_2r", "lockstep_timeout_s": LOCKSTEP_TIMEOUT_S, "safe_behaviour": behaviour,
+                 "initial_position": [0.3, 0.2], "initial_velocity": [0.5, -0.5]},
+                torque_policy(lambda k: [20.0, 5.0], until=3))
+    t, q, qd, eff = arrays(h.states_until(8))
+    np.testing.assert_array_equal(eff[3], [20.0, 5.0])
+    for k in range(4, 8):  # steps 3.. had no answer
+        if behaviour == "zero_torque":
+            np.testing.assert_array_equal(eff[k], [0.0, 0.0])
+        elif behaviour == "brake":
+            np.testing.assert_allclose(eff[k], -h.sim.p.brake_damping * qd[k - 1], atol=1e-12)
+        else:  # hold the position of the first timed-out step: gravity + PD
+            expected = (model.gravity(q[k - 1]) + h.sim.p.hold_kp * (q[3] - q[k - 1]) - h.sim.p.hold_kd * qd[k - 1])
+            np.testing.assert_allclose(eff[k], expected, atol=1e-9)
+    assert h.sim.counts["lockstep_timeouts"] >= 4
+    assert wait_for(lambda: int(h.driver.diag_values().get("lockstep_timeouts", "0")) >= 4)
+
+
+def test_command_timeout_in_free_running_mode(harness) -> None:
+    """Free-running: without a valid command for command_timeout_s, the sim brakes."""
+    h = harness({"robot": "planar_2r", "lockstep": False, "real_time_factor": 0.0, "command_timeout_s": 0.02,
+                 "safe_behaviour": "zero_torque", "max_time_s": 0.1},
+                lambda k, s: command(s.header.stamp, [30.0, 30.0]) if k == 0 else None)
+    assert wait_for(lambda: not h.sim_thread.is_alive()), "max_time_s did not stop the sim"
+    states = h.states_until(101)
+    _t, _q, _qd, eff = arrays(states)
+    assert np.array_equal(eff[-1], [0.0, 0.0])
+    assert h.sim.counts["safe_steps"] >= 50
+
+
+# --- faults, disturbances, camera ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("kind", "value", "expected"),
+                         [("total", 0.0, 0.0), ("partial", 0.25, 10.0), ("saturation", 12.0, 12.0), ("bias", 3.0, 43.0)])
+def test_fault_parameters_change_the_applied_effort(harness, kind: str, value: float, expected: float) -> None:
+    """002 §20.1 fault types, from t = fault.start_s = 0.005 s on joint2."""
+    h = harness({"robot": "planar_2r", "fault.joint": "joint2", "fault.type": kind, "fault.value": value,
+                 "fault.start_s": 0.005}, lambda k, s: command(s.header.stamp, [20.0, 40.0]))
+    _t, _q, _qd, eff = arrays(h.states_until(10))
+    for k in range(1, 6):  # steps 0..4 start before 0.005 s
+        np.testing.assert_array_equal(eff[k], [20.0, 40.0])
+    for k in range(6, 10):
+        np.testing.assert_array_equal(eff[k], [20.0, expected])
+
+
+def test_external_wrench_topic_and_ground_truth(harness) -> None:
+    model = RobotModel.from_robot("planar_2r")
+    h = harness({"robot": "planar_2r", "initial_position": [0.0, 0.0]}, torque_policy(lambda k: [0.0, 0.0], until=5))
+    h.states_until(5)
+    w = WrenchStamped()
+    w.header.frame_id = "tip"
+    w.wrench.force.z = 5.0  # world frame, at the tip's origin
+    assert wait_for(lambda: h.sim.count_publishers("sim/external_wrench") >= 1)
+    h.driver.wrench_pub.publish(w)
+    assert wait_for(lambda: "topic" in h.sim.sim.wrenches)
+    h.driver.policy = lambda k, s: command(s.header.stamp, [0.0, 0.0])
+    h.driver.pub.publish(command(h.driver.states[-1].header.stamp, [0.0, 0.0]))  # release the waiting step
+    n0 = len(h.driver.states)
+    states = h.states_until(n0 + 3)
+    _t, q, qd, eff = arrays(states)
+    k = n0  # state n0 came out of a step with the wrench applied
+    J = model.jacobian(q[k - 1], "tip")[:3]
+    qdd = model.forward_dynamics(q[k - 1], qd[k - 1], eff[k] + J.T @ np.array([0.0, 0.0, 5.0]))
+    np.testing.assert_allclose(qd[k], qd[k - 1] + DT * qdd, atol=FD_TOL)
+    assert wait_for(lambda: any(m.header.frame_id == "tip" for m in h.driver.wrenches))
+    gt = next(m for m in h.driver.wrenches if m.header.frame_id == "tip")
+    assert (gt.wrench.force.x, gt.wrench.force.y, gt.wrench.force.z) == (0.0, 0.0, 5.0)
+    assert h.driver.wrenches[0].header.frame_id == "" and h.driver.wrenches[0].wrench.force.z == 0.0
+
+
+def test_bad_external_wrench_is_rejected(harness) -> None:
+    h = harness({"robot": "planar_2r"}, torque_policy(lambda k: [0.0, 0.0]))
+    h.states_until(2)
+    assert wait_for(lambda: h.sim.count_publishers("sim/external_wrench") >= 1)
+    w = WrenchStamped()
+    w.header.frame_id = "no_such_link"
+    w.wrench.force.x = 1.0
+    h.driver.wrench_pub.publish(w)
+    assert wait_for(lambda: h.sim.counts["rejected_wrenches"] == 1)
+    assert "topic" not in h.sim.sim.wrenches
+
+
+def test_camera_publishes_rgb8_images_and_camera_info(harness) -> None:
+    h = harness({"robot": "planar_2r", "camera.enabled": True, "camera.width": 64, "camera.height": 48,
+                 "camera.fx": 60.0, "camera.fy": 60.0, "camera.cx": 32.0, "camera.cy": 24.0, "camera.rate_hz": 100.0},
+                torque_policy(lambda k: [0.0, 0.0]))
+    h.states_until(25)
+    assert wait_for(lambda: len(h.driver.images) >= 2 and len(h.driver.infos) >= 2)
+    img, info = h.driver.images[0], h.driver.infos[0]
+    assert (img.width, img.height, img.encoding, img.step, len(img.data)) == (64, 48, "rgb8", 192, 64 * 48 * 3)
+    assert list(info.k) == [60.0, 0.0, 32.0, 0.0, 60.0, 24.0, 0.0, 0.0, 1.0]
+    assert rosutil.stamp_ns(h.driver.images[1].header.stamp) == 10_000_000  # 100 Hz of sim time
+
+
+def test_bad_parameters_refuse_to_start() -> None:
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        for params, text in (({"robot": "no_such_robot"}, "no_such_robot"),
+                             ({"command_mode": "position"}, "command_mode"),
+                             ({"initial_position": [1.0, 2.0, 3.0]}, "initial_position"),
+                             ({"fault.joint": "elbow", "fault.type": "total"}, "fault.joint"),
+                             ({"fault.joint": "joint1", "fault.type": "partial", "fault.value": 2.0}, "efficiency"),
+                             ({"obstacles": ["wall"], "obstacle.wall.shape": "cone"}, "shape"),
+                             ({"disturbance.link": "nowhere"}, "nowhere")):
+            with pytest.raises(ValueError, match=text):
+                SimNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+    finally:
+        rclpy.try_shutdown(context=context)
