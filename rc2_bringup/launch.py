@@ -283,14 +283,14 @@ class Launcher:
         self.log(f"scenario {sc.path}: robot {sc.robot}, duration {sc.duration:g} s, "
                  f"ROS_DOMAIN_ID={self.domain_id}, {len(self.nodes)} processes"
                  + (f", recording to {self.bag_dir}" if self.bag_dir is not None and sc.record is not None else ""))
-        for m in self.nodes:
-            self._start(m)
-        try:
+        try:  # first, so that its discovery runs while the nodes start
             self.monitor = GraphMonitor()
         except Exception as exc:
             self.failures.append(f"cannot start the launch monitor: {exc}")
             self.log(f"error: cannot start the launch monitor: {exc}")
             return self._shutdown(1)
+        for m in self.nodes:
+            self._start(m)
 
         graph_ready = False
         last_progress = time.monotonic()
@@ -339,10 +339,14 @@ class Launcher:
         assert self.monitor is not None
         expected = {m.spec.fq_name for m in self.nodes if not m.finished}
         seen = self.monitor.node_names()
+        sims = [m for m in self.nodes if m.spec.module == "sim" and not m.spec.namespace.strip("/")]
+        if sims and t_sim is not None:
+            # the sim publishes /clock only once its own expected subscribers are matched
+            n_seen = len(expected & seen)
+            return True, f"sim stepping (sim time {t_sim:.3f} s), {n_seen}/{len(expected)} nodes discovered"
         if not expected <= seen:
             return False, ""
         what = f"{len(expected)} nodes discovered"
-        sims = [m for m in self.nodes if m.spec.module == "sim" and not m.spec.namespace.strip("/")]
         if sims:
             params = yaml.safe_load((self.tmpdir / "params" / f"{sims[0].spec.name}.yaml").read_text())
             p = params["/**"]["ros__parameters"]

@@ -400,19 +400,66 @@ def apply_overrides(scenario: Scenario, sets: Sequence[str] = (), duration: floa
 # --- node parameter files -----------------------------------------------------------------------
 
 
-def _param_defaults(python_module: str) -> dict[str, Any]:
-    """Defaults of the parameter dataclass(es) defined in a node module (``param`` fields)."""
+ALWAYS_ALLOWED = {"use_sim_time"}
+
+
+def _typed_default(f: dataclasses.Field[Any]) -> Any:
+    """The field's default; an empty tuple becomes a one-element sample of its annotated item type."""
+    if f.default == () and isinstance(f.type, str):
+        for name, sample in (("bool", False), ("int", 0), ("float", 0.0), ("str", "")):
+            if f"[{name}" in f.type.replace(" ", ""):
+                return (sample,)
+    return f.default
+
+
+def _fields(prefix: str, cls: type[Any]) -> dict[str, Any]:
+    return {prefix + f.name: _typed_default(f) for f in dataclasses.fields(cls)
+            if "description" in f.metadata and f.default is not dataclasses.MISSING}
+
+
+def _param_defaults(python_module: str, params: Mapping[str, Any]) -> tuple[dict[str, Any], bool]:
+    """Defaults of a node module's declared parameters, and whether that list is complete.
+
+    A node module states its parameters through ``PARAMETER_GROUPS`` (prefix -> dataclass, a
+    ``<name>`` part in a prefix matching any word) or ``all_param_classes(law)``; otherwise the
+    ``param`` fields of the dataclasses defined in it are used (then the list may be incomplete).
+    """
     try:
         mod = importlib.import_module(python_module)
     except Exception:  # a broken node module fails in its own process, with its own message
-        return {}
+        return {}, False
     defaults: dict[str, Any] = {}
+    groups = getattr(mod, "PARAMETER_GROUPS", None)
+    classes = getattr(mod, "all_param_classes", None)
+    if isinstance(groups, dict):
+        for prefix, cls in groups.items():
+            if "<name>" in prefix:
+                head, tail = prefix.split("<name>", 1)
+                names = {k[len(head):].split(".", 1)[0] for k in params if k.startswith(head) and "." in k[len(head):]}
+                for n in names:
+                    defaults.update(_fields(head + n + tail, cls))
+            else:
+                defaults.update(_fields(prefix, cls))
+        return defaults, True
+    if callable(classes):
+        law = params.get("law")
+        try:
+            pairs = classes(law) if law is not None else None
+        except KeyError:
+            raise ScenarioError(f"unknown law {law!r}") from None
+        if pairs is None:  # law not set: the default law of the top-level parameter class
+            for obj in vars(mod).values():
+                if isinstance(obj, type) and dataclasses.is_dataclass(obj) and "law" in _fields("", obj):
+                    pairs = classes(_fields("", obj)["law"])
+                    break
+        if pairs is not None:
+            for prefix, cls in pairs:
+                defaults.update(_fields(prefix, cls))
+            return defaults, True
     for obj in vars(mod).values():
         if isinstance(obj, type) and dataclasses.is_dataclass(obj) and obj.__module__ == mod.__name__:
-            for f in dataclasses.fields(obj):
-                if "description" in f.metadata and f.default is not dataclasses.MISSING:
-                    defaults[f.name] = f.default
-    return defaults
+            defaults.update(_fields("", obj))
+    return defaults, False
 
 
 def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | None = None) -> dict[str, Any]:
@@ -426,11 +473,19 @@ def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | N
         ScenarioError: a value's type does not match the node's declared parameter.
     """
     chk = _Checker(path)
+    complete = False
     if defaults is None:
-        defaults = _param_defaults(spec.python_module)
+        try:
+            defaults, complete = _param_defaults(spec.python_module, spec.parameters)
+        except ScenarioError as exc:
+            raise chk.fail(f"{spec.name}.parameters.law", str(exc)) from None
     out: dict[str, Any] = {}
     for k, v in spec.parameters.items():
         key = f"{spec.name}.parameters.{k}"
+        if complete and k not in defaults and k not in ALWAYS_ALLOWED:
+            close = [d for d in defaults if d.split(".")[-1] == k.split(".")[-1] or d.startswith(k.split(".")[0] + ".")]
+            hint = f" (did you mean {', '.join(sorted(close)[:4])}?)" if close else ""
+            raise chk.fail(key, f"node module {spec.python_module} declares no such parameter{hint}")
         if isinstance(v, list) and not v:
             continue
         if k in defaults:
