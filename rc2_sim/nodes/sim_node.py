@@ -513,6 +513,10 @@ class SimNode(Node):
             self._run()
         except _Stopped:
             pass
+        except Exception:
+            if self._running():
+                raise
+            # SIGTERM shut the context down under a publish or a wait: that is a normal exit
 
     def _run(self) -> None:
         if not self.wait_for_graph():
@@ -577,8 +581,13 @@ class SimNode(Node):
 def spin(node: Node) -> None:
     """Run the executor in a thread (callbacks, services) and the stepping loop here."""
     assert isinstance(node, SimNode)
-    executor = SingleThreadedExecutor(context=node.context)
-    executor.add_node(node)
+    try:
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
+    except Exception:
+        if not node.context.ok():
+            return  # a signal arrived while the node was being built: exit cleanly
+        raise
 
     def _spin() -> None:
         try:

@@ -17,9 +17,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-_WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ["ROS_DOMAIN_ID"] = str(1 + _WORKER % 2)
+os.environ["ROS_DOMAIN_ID"] = str(1 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0) % 2)
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -169,7 +168,7 @@ def test_lockstep_states_follow_forward_dynamics(harness) -> None:
 
     h = harness({"robot": "planar_2r", "initial_position": [0.2, -0.4], "viscous_friction": [0.1, 0.1]},
                 torque_policy(tau))
-    t, q, qd, eff = arrays(h.states_until(n_steps + 1))
+    _t, q, qd, eff = arrays(h.states_until(n_steps + 1))
     # stamps t_k = k dt exactly (integer nanoseconds)
     assert [rosutil.stamp_ns(s.header.stamp) for s in h.driver.states[: n_steps + 1]] == [
         k * 1_000_000 for k in range(n_steps + 1)]
@@ -254,7 +253,7 @@ def test_lockstep_timeout_applies_the_safe_behaviour(harness, behaviour: str) ->
     h = harness({"robot": "planar_2r", "lockstep_timeout_s": LOCKSTEP_TIMEOUT_S, "safe_behaviour": behaviour,
                  "initial_position": [0.3, 0.2], "initial_velocity": [0.5, -0.5]},
                 torque_policy(lambda k: [20.0, 5.0], until=3))
-    t, q, qd, eff = arrays(h.states_until(8))
+    _t, q, qd, eff = arrays(h.states_until(8))
     np.testing.assert_array_equal(eff[3], [20.0, 5.0])
     for k in range(4, 8):  # steps 3.. had no answer
         if behaviour == "zero_torque":
@@ -283,8 +282,8 @@ def test_command_timeout_in_free_running_mode(harness) -> None:
 # --- faults, disturbances, camera ------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("kind", "value", "expected"),
-                         [("total", 0.0, 0.0), ("partial", 0.25, 10.0), ("saturation", 12.0, 12.0), ("bias", 3.0, 43.0)])
+@pytest.mark.parametrize(("kind", "value", "expected"), [
+    ("total", 0.0, 0.0), ("partial", 0.25, 10.0), ("saturation", 12.0, 12.0), ("bias", 3.0, 43.0)])
 def test_fault_parameters_change_the_applied_effort(harness, kind: str, value: float, expected: float) -> None:
     """002 §20.1 fault types, from t = fault.start_s = 0.005 s on joint2."""
     h = harness({"robot": "planar_2r", "fault.joint": "joint2", "fault.type": kind, "fault.value": value,

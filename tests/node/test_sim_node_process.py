@@ -1,0 +1,161 @@
+"""The sim node as a process (``rc2 sim``): help, bad configuration, rate seen from another process, clean exit.
+
+ROS_DOMAIN_ID 3 or 4 (sim range 1-9, one per pytest-xdist worker), localhost discovery.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ["ROS_DOMAIN_ID"] = str(3 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0) % 2)
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
+
+from rc2_bringup import rosutil
+
+DOMAIN = os.environ["ROS_DOMAIN_ID"]
+ROOT = Path(__file__).resolve().parents[2]
+RC2 = [sys.executable, "-m", "rc2_bringup.cli"]
+START_S = 20.0  # process start (imports, pybullet, DDS discovery) on a loaded 2-core machine
+EXIT_S = 2.0  # issue 2: clean exit on SIGINT and SIGTERM within 2 s
+
+
+def wait_for(cond: Callable[[], bool], timeout: float, period: float = 0.01) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if cond():
+            return True
+        time.sleep(period)
+    return cond()
+
+
+def _env() -> dict[str, str]:
+    return os.environ | {"ROS_DOMAIN_ID": DOMAIN, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                         "PYTHONUNBUFFERED": "1"}
+
+
+class Listener:
+    """A /joint_states subscriber in this (another) process."""
+
+    def __init__(self) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node("listener", context=self.context)
+        self.stamps: list[tuple[float, int]] = []  # (wall time of arrival, stamp ns)
+        self.node.create_subscription(JointState, "/joint_states", self._on, rosutil.STATE_QOS)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+
+    def _on(self, msg: JointState) -> None:
+        self.stamps.append((time.monotonic(), rosutil.stamp_ns(msg.header.stamp)))
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        self.thread.join(3.0)
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def listener() -> Iterator[Listener]:
+    lst = Listener()
+    yield lst
+    lst.close()
+
+
+def start_sim(*args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([*RC2, "sim", *args], cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def test_help_lists_the_parameters() -> None:
+    out = subprocess.run([*RC2, "sim", "--help"], cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0
+    for name in ("rate_hz", "lockstep_timeout_s", "safe_behaviour", "velocity_pd.kp", "fault.type", "camera.fx",
+                 "obstacle.<name>.shape", "disturbance.frame"):
+        assert name in out.stdout, name
+
+
+def test_bad_configuration_is_one_error_line_and_status_2() -> None:
+    out = subprocess.run([*RC2, "sim", "--robot", "no_such_robot"], cwd=ROOT, env=_env(), capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 2
+    errors = [ln for ln in out.stderr.splitlines() if ln.startswith("error:")]
+    assert len(errors) == 1 and "no_such_robot" in errors[0]
+    assert "Traceback" not in out.stderr
+
+
+# Free-running at real time, another process must see /joint_states at the configured rate. Over a
+# 1 s window on a shared, loaded 2-core machine the pace can sag; 20 % is the bound. The rate is
+# 100 Hz so that the check is about pacing, not about this machine's spare CPU (the bench measures that).
+RATE_TOL = 0.2
+RATE_HZ = 100.0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_states_at_the_configured_rate_and_clean_exit_on_signal(listener: Listener, sig: signal.Signals) -> None:
+    rate_hz = RATE_HZ
+    proc = start_sim("--robot", "planar_2r", "--ros-args", "-p", "lockstep:=false", "-p", f"rate_hz:={rate_hz}",
+                     "-p", "command_timeout_s:=0.0")
+    try:
+        assert wait_for(lambda: len(listener.stamps) > 10, START_S), "no /joint_states from the sim process"
+        n0 = len(listener.stamps)
+        time.sleep(1.0)  # the measurement window itself (not a readiness wait)
+        window = listener.stamps[n0:]
+        wall = window[-1][0] - window[0][0]
+        rate = (len(window) - 1) / wall
+        assert abs(rate - rate_hz) < RATE_TOL * rate_hz, rate
+        dts = {b[1] - a[1] for a, b in itertools.pairwise(window)}
+        assert dts == {round(1e9 / RATE_HZ)}, "a sample was lost or the stamps are not k / rate_hz"
+        t_sig = time.monotonic()
+        proc.send_signal(sig)
+        rc = proc.wait(timeout=10.0)
+        elapsed = time.monotonic() - t_sig
+        out = proc.stdout.read() if proc.stdout else ""
+        assert rc == 0, out
+        assert elapsed < EXIT_S, f"exit took {elapsed:.2f} s"
+        assert "Traceback" not in out, out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5.0)
+
+
+def test_clean_exit_while_waiting_in_lockstep() -> None:
+    """SIGTERM while the sim waits for its graph (no controller) also exits at once with status 0."""
+    proc = start_sim("--robot", "pendulum")
+    try:
+        deadline = time.monotonic() + START_S
+        lines: list[str] = []
+        assert proc.stdout is not None
+        while time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            lines.append(line)
+            if "robot pendulum" in line or not line:
+                break
+        assert any("robot pendulum" in ln for ln in lines), lines
+        t_sig = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        rc = proc.wait(timeout=10.0)
+        assert rc == 0
+        assert time.monotonic() - t_sig < EXIT_S
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(5.0)
