@@ -214,7 +214,10 @@ class Launcher:
             raise ScenarioError(f"{self.sc.path}: key 'nodes': a node is named 'recorder', which the launcher adds")
         (self.tmpdir / "params").mkdir()
         for spec in specs:
-            params = coerce_parameters(spec, self.sc.path)
+            warnings: list[str] = []
+            params = coerce_parameters(spec, self.sc.path, warnings=warnings)
+            for w in warnings:
+                self.log(f"warning: {w}")
             if spec.module != "recorder":
                 params = launch_parameters(self.sc, NodeSpec(**{**spec.__dict__, "parameters": params}), n_rec)
             pfile = self.tmpdir / "params" / f"{spec.name}.yaml"

@@ -25,6 +25,7 @@ from typing import Any
 
 import yaml
 
+from rc2_control.params import validate_fields
 from rc2_control.robots import RobotConfigError, config_dir, load_robot_spec
 
 # short module names usable in scenarios -> python module implementing the node
@@ -418,7 +419,16 @@ def _fields(prefix: str, cls: type[Any]) -> dict[str, Any]:
 
 
 def _param_defaults(python_module: str, params: Mapping[str, Any]) -> tuple[dict[str, Any], bool]:
-    """Defaults of a node module's declared parameters, and whether that list is complete.
+    """Defaults of a node module's declared parameters, and whether that list is complete."""
+    defaults: dict[str, Any] = {}
+    groups, complete = param_groups(python_module, params)
+    for prefix, cls in groups:
+        defaults.update(_fields(prefix, cls))
+    return defaults, complete
+
+
+def param_groups(python_module: str, params: Mapping[str, Any]) -> tuple[list[tuple[str, type[Any]]], bool]:
+    """(prefix, parameter dataclass) pairs a node module declares, and whether that list is complete.
 
     A node module states its parameters through ``PARAMETER_GROUPS`` (prefix -> dataclass, a
     ``<name>`` part in a prefix matching any word) or ``all_param_classes(law)``; otherwise the
@@ -427,8 +437,8 @@ def _param_defaults(python_module: str, params: Mapping[str, Any]) -> tuple[dict
     try:
         mod = importlib.import_module(python_module)
     except Exception:  # a broken node module fails in its own process, with its own message
-        return {}, False
-    defaults: dict[str, Any] = {}
+        return [], False
+    out: list[tuple[str, type[Any]]] = []
     groups = getattr(mod, "PARAMETER_GROUPS", None)
     classes = getattr(mod, "all_param_classes", None)
     if isinstance(groups, dict):
@@ -436,11 +446,10 @@ def _param_defaults(python_module: str, params: Mapping[str, Any]) -> tuple[dict
             if "<name>" in prefix:
                 head, tail = prefix.split("<name>", 1)
                 names = {k[len(head):].split(".", 1)[0] for k in params if k.startswith(head) and "." in k[len(head):]}
-                for n in names:
-                    defaults.update(_fields(head + n + tail, cls))
+                out += [(head + n + tail, cls) for n in sorted(names)]
             else:
-                defaults.update(_fields(prefix, cls))
-        return defaults, True
+                out.append((prefix, cls))
+        return out, True
     if callable(classes):
         law = params.get("law")
         try:
@@ -453,20 +462,41 @@ def _param_defaults(python_module: str, params: Mapping[str, Any]) -> tuple[dict
                     pairs = classes(_fields("", obj)["law"])
                     break
         if pairs is not None:
-            for prefix, cls in pairs:
-                defaults.update(_fields(prefix, cls))
-            return defaults, True
+            return list(pairs), True
     for obj in vars(mod).values():
         if isinstance(obj, type) and dataclasses.is_dataclass(obj) and obj.__module__ == mod.__name__:
-            defaults.update(_fields("", obj))
-    return defaults, False
+            out.append(("", obj))
+    return out, False
 
 
-def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | None = None) -> dict[str, Any]:
+def validate_against_groups(spec: NodeSpec, params: Mapping[str, Any], path: str) -> None:
+    """Build each parameter dataclass of the node from ``params`` and check its rules (bounds, choices).
+
+    Raises:
+        ScenarioError: a value breaks its rule; names the node's parameter and the reason.
+    """
+    groups, complete = param_groups(spec.python_module, params)
+    if not complete:
+        return
+    for prefix, cls in groups:
+        names = {f.name for f in dataclasses.fields(cls)}
+        kwargs = {k[len(prefix):]: (tuple(v) if isinstance(v, list) else v) for k, v in params.items()
+                  if k.startswith(prefix) and k[len(prefix):] in names}
+        try:
+            obj = cls(**kwargs)
+            validate_fields(obj)
+        except (TypeError, ValueError) as exc:
+            raise ScenarioError(f"{path}: key '{spec.name}.parameters': {prefix}{exc}".replace(
+                f"{prefix}'", f"'{prefix}")) from None
+
+
+def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | None = None,
+                      warnings: list[str] | None = None) -> dict[str, Any]:
     """Parameters as the node declares them: ints become floats where the default is a float.
 
     ``defaults`` (from the node's parameter dataclass) lets a wrong type (a string for a number)
-    fail here, before anything starts, instead of in the node. Empty lists are left out (ROS
+    fail here, before anything starts, instead of in the node; a parameter the node does not
+    declare is reported in ``warnings``. Empty lists are left out (ROS
     cannot type an empty list; the node's default applies).
 
     Raises:
@@ -482,10 +512,14 @@ def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | N
     out: dict[str, Any] = {}
     for k, v in spec.parameters.items():
         key = f"{spec.name}.parameters.{k}"
-        if complete and k not in defaults and k not in ALWAYS_ALLOWED:
+        if complete and k not in defaults and k not in ALWAYS_ALLOWED and warnings is not None:
+            # not an error: ROS ignores undeclared overrides, and a scenario may carry the gains of
+            # a law selected with --set; but a typo should not pass silently
             close = [d for d in defaults if d.split(".")[-1] == k.split(".")[-1] or d.startswith(k.split(".")[0] + ".")]
-            hint = f" (did you mean {', '.join(sorted(close)[:4])}?)" if close else ""
-            raise chk.fail(key, f"node module {spec.python_module} declares no such parameter{hint}")
+            hint = f" (declared: {', '.join(sorted(close)[:6])})" if close else ""
+            warnings.append(f"{path}: key '{key}': not declared by {spec.python_module}"
+                            f"{' for law ' + repr(spec.parameters['law']) if 'law' in spec.parameters else ''}"
+                            f", ignored{hint}")
         if isinstance(v, list) and not v:
             continue
         if k in defaults:
@@ -510,6 +544,8 @@ def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | N
                 elif d and all(isinstance(x, str) for x in d) and not all(isinstance(x, str) for x in v):
                     raise chk.fail(key, f"expected a list of strings, got {v!r}")
         out[k] = v
+    if complete:
+        validate_against_groups(spec, out, path)
     return out
 
 
