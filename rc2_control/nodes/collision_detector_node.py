@@ -18,7 +18,8 @@ Which torque drives the residual (``torque_source``):
   States wait (in order) until their command has arrived; after ``max_pending`` states without it the
   applied effort is used for that interval and the miss is counted.
 
-Topics out: /collision/residual (JointState, effort = r, one per sample, same stamp),
+Topics out: /collision/residual (JointState, effort = r, one per sample, same stamp; reliable, depth
+1000, transient-local so that a late-joining recorder still gets the first samples),
 /collision/detected (Bool, LATCHED_QOS, published on change), /collision/wrench (WrenchStamped,
 frame_id = isolated link, force in world axes identified as pinv(J_c^T) r at the assumed contact
 point; published every sample while detected, once zero on release), /diagnostics (isolated link,
@@ -31,6 +32,7 @@ References:
 from __future__ import annotations
 
 import sys
+import time
 from collections import deque
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +40,7 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -57,6 +60,10 @@ from rc2_control.residual import SCHEMES, MomentumResidual
 from rc2_control.robots import load_robot_spec
 
 TORQUE_SOURCES = ("applied", "commanded")
+# /collision/residual: reliable and deep like STATE_QOS, and transient-local so that a subscriber that
+# matches late (a recorder discovering topics one by one) still receives the first samples of the run.
+RESIDUAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass(frozen=True)
@@ -131,7 +138,7 @@ class CollisionDetectorNode(Node):
         self.diag.update(thresholds=self._fmt(self.detector.thresholds), gain=self._fmt(self.residual.gain),
                          torque_source=self.p.torque_source, scheme=self.p.scheme, isolated_link="",
                          isolated_joint="", detection_time_s="", gaps=0, missing_samples=0)
-        self.res_pub = self.create_publisher(JointState, "/collision/residual", rosutil.STATE_QOS)
+        self.res_pub = self.create_publisher(JointState, "/collision/residual", RESIDUAL_QOS)
         self.det_pub = self.create_publisher(Bool, "/collision/detected", rosutil.LATCHED_QOS)
         self.wrench_pub = self.create_publisher(WrenchStamped, "/collision/wrench", 10)
         self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
@@ -197,8 +204,10 @@ class CollisionDetectorNode(Node):
         self.n_missing_samples = 0
         self.n_missing_commands = 0
         self.n_rejected = 0
+        self.compute_s = 0.0  # wall time spent processing samples [s]
         self.max_abs_r = np.zeros(n)
         self.published_detected: bool | None = None
+        self._last_diag_t = 0.0
         self.wrench_active = False
 
     @staticmethod
@@ -335,6 +344,7 @@ class CollisionDetectorNode(Node):
             self._process(s, tau if tau is not None else np.zeros(self.n))
 
     def _process(self, s: _Sample, tau: np.ndarray) -> None:
+        w0 = time.perf_counter()
         dt = 1e-9 * (s.stamp_ns - self.prev.stamp_ns) if self.prev is not None else 0.0
         try:
             r = self.residual.step(s.q, s.qd, tau, dt)
@@ -358,7 +368,11 @@ class CollisionDetectorNode(Node):
             self._publish_wrench(s, r, st.isolated_joint)
         elif self.wrench_active:
             self._publish_wrench(s, None, None)
-        self.diag.update(samples=self.n_samples, max_abs_residual=self._fmt(self.max_abs_r))
+        self.compute_s += time.perf_counter() - w0
+        if self.diag.values.get("samples") is None or s.t - self._last_diag_t >= 0.1 or st.changed:
+            self._last_diag_t = s.t
+            self.diag.update(samples=self.n_samples, max_abs_residual=self._fmt(self.max_abs_r),
+                             compute_us_per_sample=f"{1e6 * self.compute_s / self.n_samples:.1f}")
         self.diag.tick(s.t)
 
     def _set_isolation(self, t: float, joint: int) -> None:
