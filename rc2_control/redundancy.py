@@ -359,7 +359,7 @@ def task_priority_two(J1: Array, r1_dot: Array, J2: Array, r2_dot: Array, v2: Ar
 
 
 def task_priority(jacobians: Sequence[Array], task_velocities: Sequence[Array], rtol: float = RTOL,
-                  damping: float = 0.0, qd0: Array | None = None) -> Array:
+                  damping: float = 0.0, qd0: Array | None = None, damping_epsilon: float = 0.0) -> Array:
     """Recursive task-priority solution (n,), tasks ordered from the highest priority.
 
     q̇_0 = 0 (or the given preferred velocity projected last), P_A,0 = I and for k = 1..p:
@@ -376,7 +376,10 @@ def task_priority(jacobians: Sequence[Array], task_velocities: Sequence[Array], 
         task_velocities: ṙ_k (m_k,), same order.
         rtol: rank tolerance of the pseudo-inverses.
         damping: if > 0, the lower-priority inverses (k >= 2) are damped least squares, which
-            keeps q̇ bounded near algorithmic singularities at the cost of exactness there.
+            keeps q̇ bounded near algorithmic singularities at the cost of exactness there. The
+            damped inverse of J_k P still maps into N(J_1..J_{k-1}): higher tasks stay exact.
+        damping_epsilon: if > 0, ``damping`` is the maximum of an :func:`adaptive_damping` that is
+            zero while the smallest singular value of J_k P exceeds ``damping_epsilon``.
         qd0: optional preferred joint velocity, projected in the null space of all tasks.
 
     References:
@@ -397,7 +400,10 @@ def task_priority(jacobians: Sequence[Array], task_velocities: Sequence[Array], 
         # floor is relative to |J_k|, not to |J_k P|.
         atol = ATOL_PRIORITY * max(1.0, float(np.linalg.norm(A, 2)))
         JP_pinv = pinv(JP, rtol, atol)
-        JPp = JP_pinv if (k == 0 or damping == 0.0) else dls_pinv(JP, damping)
+        mu = damping
+        if k > 0 and damping > 0.0 and damping_epsilon > 0.0:
+            mu = adaptive_damping(JP, damping_epsilon, damping)
+        JPp = JP_pinv if (k == 0 or mu == 0.0) else dls_pinv(JP, mu)
         qd = qd + JPp @ (rk - A @ qd)
         P = P - JP_pinv @ JP
         P = 0.5 * (P + P.T)
@@ -561,10 +567,12 @@ def _sns(J: Array, v: Array, c: Array, lo: Array, hi: Array, rtol: float) -> SNS
     return SNSResult(np.clip(x, lo, hi), float(s), ~free_b, its)
 
 
-def sns_velocity(J: Array, x_dot: Array, qd_min: Array, qd_max: Array, rtol: float = RTOL) -> SNSResult:
+def sns_velocity(J: Array, x_dot: Array, qd_min: Array, qd_max: Array, rtol: float = RTOL,
+                 bias: Array | None = None) -> SNSResult:
     """Saturation in the Null Space at velocity level.
 
-    Finds q̇ with J q̇ = s ẋ and qd_min <= q̇ <= qd_max: the pseudo-inverse solution when it is
+    Finds q̇ with J q̇ = s ẋ (+ ``bias``, an unscaled part such as an error-feedback term) and
+    qd_min <= q̇ <= qd_max: the pseudo-inverse solution when it is
     feasible (s = 1); otherwise the most critical joint is saturated at its bound, the task is
     re-solved by the other joints (eq. (20): q̇ = (J W)^# s ẋ + (I − (J W)^# J) q̇_N), and when
     no saturation set keeps s = 1 the task is scaled by the largest factor found.
@@ -579,7 +587,8 @@ def sns_velocity(J: Array, x_dot: Array, qd_min: Array, qd_max: Array, rtol: flo
     """
     A = _mat(J)
     m, n = A.shape
-    return _sns(A, _vec(x_dot, m, "x_dot"), np.zeros(m), _vec(qd_min, n, "qd_min"), _vec(qd_max, n, "qd_max"), rtol)
+    c = np.zeros(m) if bias is None else _vec(bias, m, "bias")
+    return _sns(A, _vec(x_dot, m, "x_dot"), c, _vec(qd_min, n, "qd_min"), _vec(qd_max, n, "qd_max"), rtol)
 
 
 def sns_acceleration(J: Array, x_ddot: Array, Jdot_qd: Array, qdd_min: Array, qdd_max: Array,
