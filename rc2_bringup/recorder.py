@@ -121,8 +121,8 @@ def is_hidden(topic: str) -> bool:
 class RecorderNode(Node):
     """Subscribes raw to topics and writes them to a rosbag2 bag; see the module docstring."""
 
-    def __init__(self, node_name: str = "recorder") -> None:
-        super().__init__(node_name)
+    def __init__(self, node_name: str = "recorder", **node_kwargs: Any) -> None:
+        super().__init__(node_name, **node_kwargs)  # e.g. context=, parameter_overrides= in tests
         self.params: RecorderParams = rosutil.declare_params(self, RecorderParams)
         p = self.params
         self.output = Path(p.output or default_output()).absolute()
@@ -260,13 +260,17 @@ class RecorderNode(Node):
                                f"{self.output}{note}")
 
 
-def spin_until_signal(node: Node) -> None:
+def spin_until_signal(node: Node, stop: list[int] | None = None) -> None:
     """Spin until SIGINT/SIGTERM, then drain the messages already received.
 
     Python-level handlers only set a flag, so a signal can never interrupt a write half way
     (the default SIGINT handler raises KeyboardInterrupt anywhere, even inside the writer).
+
+    Args:
+        node: the node to spin (a RecorderNode is drained on stop).
+        stop: signals received so far; the loop ends when it is non-empty (pre-filled in tests).
     """
-    stop: list[int] = []
+    stop = [] if stop is None else stop
 
     def on_signal(signum: int, _frame: Any) -> None:
         stop.append(signum)
