@@ -166,7 +166,7 @@ def parser() -> argparse.ArgumentParser:
     pl.add_argument("--dpi", type=int, default=110, help="resolution of the PNG")
     pl.set_defaults(func=_cmd_plot)
 
-    x = sub.add_parser("reindex", help="rebuild metadata.yaml of a bag whose recorder was killed",
+    x = sub.add_parser("reindex", help="rebuild metadata.yaml of a bag whose recorder was killed (not a live bag)",
                        description="Rebuild metadata.yaml from the storage files; a truncated MCAP is "
                                    "rewritten from its complete records, an sqlite3 database rolled back "
                                    "to its last commit.")
