@@ -95,7 +95,7 @@ class JointStates:
         receive_ns: (N,) receive times [ns since the epoch] (the bag's message timestamps, exact).
         position, velocity, effort: (N, n) in joint order ``names`` [rad, rad/s, N·m or m, m/s, N];
             NaN where a message left that field (or that joint) empty.
-        names: the n joint names.
+        names: the n joint names ("0", "1", ... when the messages name no joints).
     """
 
     t: FloatArray
@@ -173,6 +173,11 @@ def _joint_state_layout(raw: bytes) -> tuple[tuple[str, ...], list[tuple[int, in
     return tuple(names), arrays
 
 
+def _index_names(n: int) -> tuple[str, ...]:
+    """Names for the columns of a JointState that gives values but no joint names: "0", "1", ..."""
+    return tuple(str(i) for i in range(n))
+
+
 def _joint_states_fast(raws: Sequence[bytes]) -> tuple[IntArray, list[FloatArray], tuple[str, ...]] | None:
     """Vectorised decoding when every message has the same byte layout (same names and sizes).
 
@@ -188,6 +193,8 @@ def _joint_states_fast(raws: Sequence[bytes]) -> tuple[IntArray, list[FloatArray
     if layout is None:
         return None
     names, arrays = layout
+    if not names:  # unnamed joints: columns by index
+        names = _index_names(max(count for _, count in arrays))
     mat = np.frombuffer(b"".join(raws), dtype=np.uint8).reshape(len(raws), length)
     variable = np.zeros(length, dtype=bool)
     variable[4:12] = True
@@ -375,12 +382,15 @@ class Bag:
     def _joint_states_generic(self, topic: str) -> tuple[IntArray, list[FloatArray], tuple[str, ...]]:
         msgs = [m for _, m in self.messages(topic)]
         names: list[str] = []
+        def joint_names(m: Any) -> tuple[str, ...]:
+            return tuple(m.name) or _index_names(max(len(m.position), len(m.velocity), len(m.effort)))
+
         for m in msgs:
-            names.extend(n for n in m.name if n not in names)
+            names.extend(n for n in joint_names(m) if n not in names)
         col = {n: j for j, n in enumerate(names)}
         out = [np.full((len(msgs), len(names)), np.nan) for _ in range(3)]
         for i, m in enumerate(msgs):
-            cols = [col[n] for n in m.name]
+            cols = [col[n] for n in joint_names(m)]
             for k, field in enumerate((m.position, m.velocity, m.effort)):
                 if len(field) == len(cols) and len(field):
                     out[k][i, cols] = field

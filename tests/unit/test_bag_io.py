@@ -151,6 +151,20 @@ def test_joint_states_fast_path_equals_generic_and_handles_mixed_names(tmp_path:
                               equal_nan=True)
         assert np.all(np.isnan(js.effort[2]))
         assert np.array_equal(js.position[2], no_effort.position)
+    # values without joint names (a valid JointState): columns named by index, both decoding paths
+    unnamed = [(T0_NS + k, joint_state(k, rng, names=[])) for k in range(3)]
+    for m in (m for _, m in unnamed):
+        m.position, m.velocity, m.effort = rng.standard_normal(2), np.zeros(0), np.zeros(0)
+    unnamed_mixed = [*unnamed, (T0_NS + 9, joint_state(9, rng, names=["a", "b"]))]
+    write_bag(tmp_path / "unnamed", "mcap", {"/u": unnamed, "/m": unnamed_mixed})
+    with open_bag(tmp_path / "unnamed") as bag:
+        for topic in ("/u", "/m"):
+            js = bag.joint_states(topic)
+            assert js.names[:2] == ("0", "1")
+            assert np.array_equal(js.position[:3, :2], np.array([m.position for _, m in unnamed]))
+            assert np.all(np.isnan(js.velocity[:3]))
+        assert bag.joint_states("/m").names == ("0", "1", "a", "b")
+
     write_bag(tmp_path / "str", "mcap", {"/s": [(1, String(data="x"))]})
     with open_bag(tmp_path / "str") as bag, pytest.raises(BagError, match="not sensor_msgs/msg/JointState"):
         bag.joint_states("/s")
