@@ -200,3 +200,36 @@ def violated(error: Vec, tolerance: Vec) -> int:
     """Index of the first joint with |error| > tolerance, or -1 when all are within."""
     bad = np.nonzero(np.abs(error) > tolerance)[0]
     return int(bad[0]) if bad.size else -1
+
+
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+def circle_reference(t: float, center: Vec, radius: float, period_s: float, axes: str,
+                     x: Vec, xd: Vec, xdd: Vec) -> None:
+    """Point moving counter-clockwise on a circle, written into ``x``, ``xd``, ``xdd`` (each (3,)).
+
+    p(t) = c + r (cos ωt u + sin ωt v), ω = 2π / period, u and v the two world axes named by
+    ``axes`` (``"xz"``: the course's planar (x, y) plane of the planar arms). t = 0 is at c + r u.
+
+    Args:
+        t: time since the start of the circle [s].
+        center: (3,) circle centre, world frame [m].
+        radius: [m].
+        period_s: time of one turn [s], > 0.
+        axes: two distinct letters among x, y, z.
+    """
+    if len(axes) != 2 or axes[0] == axes[1] or any(a not in AXIS_INDEX for a in axes):
+        raise ValueError(f"circle axes must be two distinct letters among x, y, z; got {axes!r}")
+    if period_s <= 0:
+        raise ValueError(f"circle period must be > 0, got {period_s}")
+    i, j = AXIS_INDEX[axes[0]], AXIS_INDEX[axes[1]]
+    w = 2.0 * np.pi / period_s
+    c, s = np.cos(w * t), np.sin(w * t)
+    x[:] = center
+    x[i] += radius * c
+    x[j] += radius * s
+    xd.fill(0.0)
+    xd[i], xd[j] = -radius * w * s, radius * w * c
+    xdd.fill(0.0)
+    xdd[i], xdd[j] = -radius * w * w * c, -radius * w * w * s

@@ -36,7 +36,14 @@ from rc2_control.laws import LAWS, Law, Reference, clamp, make_law
 from rc2_control.model import RobotModel
 from rc2_control.params import param
 from rc2_control.robots import load_robot_spec
-from rc2_control.trajectory import Trajectory, TrajectoryError, order_joints, per_joint_tolerance, violated
+from rc2_control.trajectory import (
+    Trajectory,
+    TrajectoryError,
+    circle_reference,
+    order_joints,
+    per_joint_tolerance,
+    violated,
+)
 
 REACTIONS = ("none", "hold", "float", "reflex")
 
@@ -79,6 +86,18 @@ class SetpointParams:
     pose: tuple[float, ...] = param((), "end-effector position set-point xyz in world [m] (() = first measured)")
 
 
+@dataclass(frozen=True)
+class CircleParams:
+    """Scripted Cartesian circle for Cartesian laws (``circle.*``): radius 0 = none."""
+
+    center: tuple[float, ...] = param((), "circle centre xyz in world [m] (() = none)")
+    radius: float = param(0.0, "circle radius [m] (0 = no circle)", low=0.0)
+    period_s: float = param(2.0, "time of one turn [s]", low=1e-3)
+    axes: str = param("xz", "plane of the circle: two world axes (xz = the planar arms' plane)")
+    start_s: float = param(0.0, "sim time the circle starts [s] (before: its first point is the set-point)",
+                           low=0.0)
+
+
 def believed_model(robot: str, p: ModelParams) -> RobotModel:
     """RobotModel.from_robot(robot).with_mass_scale(...).with_payload(...)."""
     model = RobotModel.from_robot(robot)
@@ -101,6 +120,8 @@ class ControllerNode(Node):
         self.p: ControllerParams = rosutil.declare_params(self, ControllerParams)
         self.mp: ModelParams = rosutil.declare_params(self, ModelParams, "model.")
         self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.")
+        self._coerce_overrides(CircleParams, "circle.")
+        self.cp: CircleParams = rosutil.declare_params(self, CircleParams, "circle.")
         if self.p.law not in LAWS:
             raise rosutil.ParameterError(
                 f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
@@ -130,6 +151,15 @@ class ControllerNode(Node):
                 raise ValueError(f"setpoint.position: expected {self.n} values, got {len(self.sp.position)}")
             if self.sp.pose and len(self.sp.pose) != 3:
                 raise ValueError(f"setpoint.pose: expected 3 values (x, y, z), got {len(self.sp.pose)}")
+            self.circle_center: np.ndarray | None = None
+            if self.cp.radius > 0:
+                if len(self.cp.center) != 3:
+                    raise ValueError(f"circle.center: expected 3 values (x, y, z), got {len(self.cp.center)}")
+                if not self.law.cartesian:
+                    raise ValueError(f"circle.radius > 0 needs a Cartesian law, not {self.p.law}")
+                self.circle_center = np.asarray(self.cp.center, dtype=float)
+                circle_reference(0.0, self.circle_center, self.cp.radius, self.cp.period_s, self.cp.axes,
+                                 np.zeros(3), np.zeros(3), np.zeros(3))  # validates axes
         except (ValueError, TypeError) as exc:
             raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
 
@@ -144,7 +174,8 @@ class ControllerNode(Node):
         self.state = "waiting"  # waiting | running | holding | aborted | reacting
         self.initialised = False
         self.traj: Trajectory | None = None
-        self.traj_pending: tuple[str, Any] | None = None  # (msg kind, msg) waiting for the next state
+        self.traj_pending: tuple[str, Any] | None = None
+        self._unanswered: JointState | None = None  # (msg kind, msg) waiting for the next state
         self.cart_traj: Trajectory | None = None
         self.collision = False
         self.residual = np.zeros(self.n)
@@ -262,6 +293,7 @@ class ControllerNode(Node):
     def _hold_here(self, t: float, why: str, state: str = "aborted") -> None:
         self.traj = None
         self.cart_traj = None
+        self.circle_center = None
         self.ref.set_joint(self.q)
         self.ref.tau_ff = None
         if self.ref.x is not None:
@@ -288,7 +320,9 @@ class ControllerNode(Node):
             self.traj_pending = None
             self._start_trajectory(kind, tmsg, t)
         if self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and self.state == "running":
+            self._unanswered = msg  # answered as soon as a trajectory arrives (on_trajectory)
             return
+        self._unanswered = None
         self._update_reference(t)
         if not self.ref.is_finite():
             self.reject("reference_nan", "reference became non-finite; holding the current position", t)
@@ -367,6 +401,13 @@ class ControllerNode(Node):
                     return
         if self.state == "running" and self.cart_traj is not None and ref.x is not None:
             self.cart_traj.sample(t, ref.x, ref.xd, ref.xdd)
+        elif self.state == "running" and self.circle_center is not None and ref.x is not None:
+            cp = self.cp
+            circle_reference(max(t - cp.start_s, 0.0), self.circle_center, cp.radius, cp.period_s, cp.axes,
+                             ref.x, ref.xd, ref.xdd)
+            if t < cp.start_s:
+                ref.xd.fill(0.0)
+                ref.xdd.fill(0.0)
         if self.state == "reacting":
             ref.residual[:] = self.residual
 
@@ -381,6 +422,7 @@ class ControllerNode(Node):
                 x0 = self.model.fk(self.q)[:3, 3]
                 xd0 = (self.model.jacobian(self.q)[:3] @ self.qd)
                 self.cart_traj = cartesian_trajectory_from_msg(msg, t, x0, xd0)
+                self.circle_center = None
         except TrajectoryError as exc:
             self.reject("trajectory", f"{kind} trajectory rejected: {exc}", t)
             return
@@ -393,9 +435,17 @@ class ControllerNode(Node):
 
     def on_trajectory(self, msg: JointTrajectory) -> None:
         self.traj_pending = ("joint", msg)
+        self._answer_unanswered()
 
     def on_cartesian_trajectory(self, msg: MultiDOFJointTrajectory) -> None:
         self.traj_pending = ("cartesian", msg)
+        self._answer_unanswered()
+
+    def _answer_unanswered(self) -> None:
+        """With wait_for_trajectory the simulator is waiting for the answer to the last state: give it now."""
+        msg, self._unanswered = self._unanswered, None
+        if msg is not None:
+            self.on_state(msg)
 
     def on_setpoint(self, msg: JointState) -> None:
         try:
@@ -420,6 +470,7 @@ class ControllerNode(Node):
                         + ("non-finite position" if self.ref.x is not None else f"law {self.p.law} is not Cartesian"))
             return
         self.cart_traj = None
+        self.circle_center = None
         self.ref.x[:] = x
         self.ref.xd.fill(0.0)
         self.ref.xdd.fill(0.0)
@@ -530,7 +581,7 @@ def _rot_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
 def all_param_classes(law: str) -> list[tuple[str, type]]:
     """(prefix, dataclass) pairs the node declares for a given law (for config validation)."""
     return [("", ControllerParams), ("model.", ModelParams), ("setpoint.", SetpointParams),
-            ("gains.", LAWS[law].Gains)]
+            ("circle.", CircleParams), ("gains.", LAWS[law].Gains)]
 
 
 def main(argv: list[str] | None = None) -> int:

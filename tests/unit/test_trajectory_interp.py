@@ -108,3 +108,22 @@ def test_tolerances() -> None:
     assert violated(np.array([-0.2, 0.0]), tol) == 0
     with pytest.raises(ValueError, match="expected 1 or 2"):
         per_joint_tolerance((0.1, 0.1, 0.1), 2, "goal_tolerance")
+
+
+def test_circle_reference_is_consistent() -> None:
+    from rc2_control.trajectory import circle_reference
+
+    c = np.array([0.9, 0.0, 0.5])
+    x, xd, xdd = np.zeros(3), np.zeros(3), np.zeros(3)
+    circle_reference(0.0, c, 0.2, 2.0, "xz", x, xd, xdd)
+    np.testing.assert_allclose(x, [1.1, 0.0, 0.5], atol=EXACT_TOL)
+    for t in (0.3, 1.1):
+        circle_reference(t, c, 0.2, 2.0, "xz", x, xd, xdd)
+        assert abs(np.linalg.norm(x - c) - 0.2) < EXACT_TOL
+        xp, xm, v = np.zeros(3), np.zeros(3), np.zeros(3)
+        circle_reference(t + FD_H, c, 0.2, 2.0, "xz", xp, v, v.copy())
+        circle_reference(t - FD_H, c, 0.2, 2.0, "xz", xm, v, v.copy())
+        np.testing.assert_allclose((xp - xm) / (2 * FD_H), xd, atol=FD_TOL)
+        np.testing.assert_allclose(xdd, -(2 * np.pi / 2.0) ** 2 * (x - c), atol=EXACT_TOL)
+    with pytest.raises(ValueError, match="two distinct"):
+        circle_reference(0.0, c, 0.2, 2.0, "xx", x, xd, xdd)
