@@ -25,6 +25,7 @@ __all__ = [
     "DynamicsModel",
     "MinTimeResult",
     "TimeScaled",
+    "dense_times",
     "min_time_torque",
     "min_time_uniform_scaling",
     "peak_effort_ratio",
@@ -95,7 +96,7 @@ def torques_along(model: DynamicsModel, law: TimingLaw, samples: int = 2001,
     Both sides of every breakpoint of the law (``law.breakpoints()``, where the acceleration jumps) are
     added to the grid, so the supremum of a piecewise profile's torque is not missed between samples.
     """
-    ts = _sample_times(law, samples)
+    ts = dense_times(law, samples)
     q, qd, qdd = law.evaluate(ts)
     fv = None if viscous_friction is None else as_vector(viscous_friction, "viscous_friction", law.n)
     tau = np.empty_like(q)
@@ -106,7 +107,8 @@ def torques_along(model: DynamicsModel, law: TimingLaw, samples: int = 2001,
     return ts, tau
 
 
-def _sample_times(law: TimingLaw, samples: int) -> FloatArray:
+def dense_times(law: TimingLaw, samples: int) -> FloatArray:
+    """``samples`` evenly spaced times over the law plus both one-sided limits at its breakpoints (N,) [s]."""
     if samples < 2:
         raise ValueError(f"samples must be >= 2, got {samples}")
     grid = np.linspace(law.t_start, law.t_end, samples)
@@ -212,7 +214,7 @@ def min_time_uniform_scaling(model: DynamicsModel, law: TimingLaw, effort_limit:
         ValueError: gravity alone exceeds a limit somewhere along the path.
     """
     limit = _limits(model, law.n, effort_limit)
-    ts = _sample_times(law, samples)
+    ts = dense_times(law, samples)
     q, qd, qdd = law.evaluate(ts)
     c_max = math.inf
     for j in range(ts.size):

@@ -25,7 +25,7 @@ from rc2_planning.cartesian import (
     joint_trajectory_from_cartesian,
     solve_position_ik,
 )
-from rc2_planning.mintime import TimeScaled, min_time_torque, min_time_uniform_scaling, torques_along
+from rc2_planning.mintime import TimeScaled, dense_times, min_time_torque, min_time_uniform_scaling, torques_along
 from rc2_planning.multipoint import CubicSpline, ParabolicBlend
 from rc2_planning.sync import SHAPES, make_point_to_point, min_duration
 from rc2_planning.timing import ArrayLike, FloatArray, SampledTrajectory, TimingLaw
@@ -34,7 +34,10 @@ __all__ = ["MULTIPOINT_LAWS", "TIMING_LAWS", "GoalRejected", "Limits", "Plan", "
 
 MULTIPOINT_LAWS = ("spline", "parabolic_blend")
 TIMING_LAWS = (*SHAPES, *MULTIPOINT_LAWS)
-LIMIT_SLACK = 1e-9  # relative slack when comparing a sampled peak with a limit (round-off only)
+# Relative slack when comparing a sampled peak with a limit: minimum times are found on a grid of ~2000
+# samples, and a published sample between two grid points can exceed the grid's peak by
+# O((T/4000)^2 |f''/f|) < 1e-6 of a smooth signal; 1e-5 leaves a margin and is invisible physically.
+LIMIT_SLACK = 1e-5
 
 
 class GoalRejected(ValueError):
@@ -186,7 +189,7 @@ class Planner:
 
     def _scale_to_limits(self, law: TimingLaw) -> TimingLaw:
         """Uniformly time-scale ``law`` to the shortest duration within velocity/acceleration/effort limits."""
-        dense = law.sample(times=np.linspace(law.t_start, law.t_end, 2001))
+        dense = law.sample(times=dense_times(law, 2001))
         k = 0.0
         if self.limits.velocity is not None:
             k = max(k, float(np.max(np.abs(dense.qd) / self.limits.velocity)))
