@@ -309,6 +309,9 @@ class Simulation:
             raise ValueError(f"initial_position {self.q0.tolist()} is outside the joint limits "
                              f"[{self.lower_limit.tolist()}, {self.upper_limit.tolist()}]")
         self._obstacle_ids = [self._add_obstacle(o) for o in self.obstacles]
+        self._zero_n: Vec = np.zeros(self.n)
+        self._friction_zero = self.friction.is_zero
+        self._no_wrench = WrenchReport("", np.zeros(3), np.zeros(3))
         self.faults: list[ActuatorFault] = []
         self.wrenches: dict[str, ExternalWrench] = {}
         self.k = 0
@@ -360,7 +363,7 @@ class Simulation:
         self._qd_ref_prev: Vec | None = None
         self._qd_prev: Vec | None = None
         self._q_hold: Vec | None = None
-        self._last_wrench = WrenchReport("", np.zeros(3), np.zeros(3))
+        self._last_wrench = self._no_wrench
 
     @property
     def t(self) -> float:
@@ -458,7 +461,7 @@ class Simulation:
             ValueError: ``command`` has the wrong size or non-finite entries.
         """
         u = np.asarray(command, dtype=float)
-        if u.shape != (self.n,) or not np.all(np.isfinite(u)):
+        if u.shape != (self.n,) or not math.isfinite(float(u @ u)):  # one reduction: NaN/inf anywhere
             raise ValueError(f"command must be {self.n} finite numbers, got {u.tolist()}")
         if safe is not None:
             u = self.safe_command(safe)
@@ -477,25 +480,27 @@ class Simulation:
                 d_ref, d_qd = (qd_ref - self._qd_ref_prev) / self.dt, (self.qd - self._qd_prev) / self.dt
             u = self.kp_vel * (qd_ref - self.qd) + self.kd_vel * (d_ref - d_qd) + self.gravity_torque(self.q)
             self._qd_ref_prev = qd_ref
+            clamped = (np.minimum(np.maximum(u, -self.effort_limit), self.effort_limit) != u) | vel_clamped
         else:
-            vel_clamped = np.zeros(self.n, dtype=bool)
             self._qd_ref_prev = None
-        self._qd_prev = self.qd.copy()
-        tau = np.clip(u, -self.effort_limit, self.effort_limit)
-        clamped = (tau != u) | vel_clamped
-        tau = self._apply_faults(tau)
-        tau_f = self.friction_torque(self.qd)
+        self._qd_prev = self.qd
+        tau = np.minimum(np.maximum(u, -self.effort_limit), self.effort_limit)
+        if tau_mode:
+            clamped = tau != u
+        if self.faults:
+            tau = self._apply_faults(tau)
+        tau_f = self._zero_n if self._friction_zero else self.friction_torque(self.qd)
         c = self.client
         pb.setJointMotorControlArray(self.robot, self._idx, pb.TORQUE_CONTROL, forces=(tau + tau_f).tolist(),
                                      physicsClientId=c)
-        scripted = self._apply_wrenches()
+        scripted = self._apply_wrenches() if self.wrenches else []
         # link origins at the start of the step: wrench moments are taken about them (contact points
         # are found at the start of the step too); only needed when something can touch the robot
         origins = self._link_origins() if (scripted or self._obstacle_ids) else {}
         pb.stepSimulation(physicsClientId=c)
         self._read_state()
         self.k += 1
-        self._last_wrench = self._wrench_report(scripted, origins)
+        self._last_wrench = self._wrench_report(scripted, origins) if origins else self._no_wrench
         return StepResult(tau, tau_f, clamped, safe is not None, self._last_wrench)
 
     def _step_kinematic(self, u: Vec, safe: bool) -> StepResult:
@@ -515,8 +520,8 @@ class Simulation:
 
     def _read_state(self) -> None:
         states = pb.getJointStates(self.robot, self._idx, physicsClientId=self.client)
-        self.q = np.array([s[0] for s in states], dtype=float)
-        self.qd = np.array([s[1] for s in states], dtype=float)
+        self.q = np.fromiter((s[0] for s in states), dtype=float, count=self.n)
+        self.qd = np.fromiter((s[1] for s in states), dtype=float, count=self.n)
 
     def _apply_wrenches(self) -> list[tuple[str, Vec, Vec, Vec]]:
         """Apply the active wrenches; return (link, world force, world point, world torque) of each."""

@@ -228,6 +228,7 @@ class SimNode(Node):
         self._reset_requested = False
         self._paused = False
         self._stop = threading.Event()
+        self._next_diag_t = -1.0
 
         # pre-allocated messages
         self.state_msg = JointState()
@@ -446,10 +447,14 @@ class SimNode(Node):
             self.depth_pub.publish(d)
 
     def update_diagnostics(self, t_s: float) -> None:
+        """Refresh and republish /diagnostics about once per second of sim time (cheap otherwise)."""
+        if t_s < self._next_diag_t:
+            return
+        self._next_diag_t = t_s + 1.0
         self.diag.update(t_s=f"{t_s:.6f}", steps=self.sim.k, mode=self.mode, **self.counts,
                          last_reject=self.last_reject, faults=[f"{self.sim.joint_names[f.joint]}:{f.type}"
                                                                for f in self.sim.faults if f.active(t_s)])
-        self.diag.tick(t_s)
+        self.diag.publish(t_s)
 
     # --- the stepping loop (main thread) --------------------------------------------------------------
 
