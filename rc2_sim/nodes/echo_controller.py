@@ -84,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.write(json.dumps(node.result()) + "\n")
         sys.stdout.flush()
         executor.shutdown()
-        node.destroy_node()
+        node.destroy_node()  # type: ignore[no-untyped-call]
         rclpy.try_shutdown()  # type: ignore[attr-defined]
     return status
 
