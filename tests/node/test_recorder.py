@@ -275,7 +275,9 @@ def test_sigkill_loses_at_most_a_second_and_reindex_recovers(tmp_path: Path, pro
                                                               domain_id: int) -> None:
     h = Harness(domain_id=domain_id)
     bag_dir = tmp_path / "bag"
-    n1, n2, kill_at = 600, 900, 500  # flushed phase, then a stream killed 0.5 s in
+    # a flushed phase, then a stream killed 0.9 s in: phase 1 ends just after a flush (its count is
+    # awaited), so the kill comes late in the second flush period of phase 2, near the worst case
+    n1, n2, kill_at = 600, 1200, 900
     sent = [make_joint_state(k) for k in range(n1 + n2)]
     killed_at: list[int] = []
     try:
