@@ -342,6 +342,10 @@ class SimNode(Node):
     def on_command(self, msg: JointState) -> None:
         stamp = rosutil.stamp_ns(msg.header.stamp)
         t_s = self.sim.t
+        if self.p.lockstep and stamp != self._expected_ns:
+            with self._lock:
+                self.counts["stale_commands"] += 1  # e.g. a late answer to a step that already timed out
+            return
         try:
             u: np.ndarray | None = self.parse_command(msg)
         except ValueError as exc:
@@ -353,11 +357,8 @@ class SimNode(Node):
                 self._latest_t = t_s
                 self._have_command = True
             if self.p.lockstep:
-                if stamp == self._expected_ns:
-                    self._answer = u
-                    self._answered.set()
-                else:
-                    self.counts["stale_commands"] += 1
+                self._answer = u
+                self._answered.set()
 
     def on_wrench(self, msg: WrenchStamped) -> None:
         f, m = msg.wrench.force, msg.wrench.torque

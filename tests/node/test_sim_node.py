@@ -359,3 +359,77 @@ def test_bad_parameters_refuse_to_start() -> None:
                 SimNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+# --- velocity modes, obstacles, services ------------------------------------------------------------
+
+
+def test_velocity_mode_integrates_the_commanded_velocity(harness) -> None:
+    """Kinematic robot: q_{k+1} = q_k + dt qd_cmd, the command in the JointState velocity field."""
+    h = harness({"robot": "planar_2r", "command_mode": "velocity", "initial_position": [0.1, 0.2]},
+                lambda k, s: command(s.header.stamp, [0.5, -20.0], field="velocity"))
+    _t, q, qd, _eff = arrays(h.states_until(11))
+    np.testing.assert_array_equal(qd[10], [0.5, -10.0])  # joint 2 clamped to its 10 rad/s URDF limit
+    np.testing.assert_allclose(q[10], [0.1 + 10 * DT * 0.5, 0.2 - 10 * DT * 10.0], atol=1e-12)
+    assert h.sim.counts["clamped_steps"] >= 10  # every step so far
+
+
+def test_velocity_pd_mode_reaches_the_commanded_velocity(harness) -> None:
+    """001 Task 2: torque robot with an inner PD velocity loop + gravity compensation (2 % band)."""
+    ref = [0.2, -0.1]
+    h = harness({"robot": "planar_2r", "command_mode": "velocity_pd", "initial_position": [0.3, 0.7]},
+                lambda k, s: command(s.header.stamp, ref, field="velocity"))
+    _t, _q, qd, eff = arrays(h.states_until(101))
+    np.testing.assert_allclose(qd[100], ref, rtol=0.02)
+    assert np.all(np.abs(eff[100]) > 0.1)  # torques, not velocities, are applied and reported
+
+
+def test_obstacle_from_parameters_reports_contact_on_ground_truth(harness) -> None:
+    """A box beside the hanging pendulum's rod; the rod is pushed into it (cf. unit contact test)."""
+    h = harness({"robot": "pendulum", "obstacles": ["wall"], "obstacle.wall.shape": "box",
+                 "obstacle.wall.position": [0.9, 0.0, -1.0], "obstacle.wall.size": [0.2, 0.5, 0.5]},
+                lambda k, s: command(s.header.stamp, [60.0], ["joint1"]))
+    h.states_until(800)
+    assert wait_for(lambda: any(m.header.frame_id == "rod" for m in h.driver.wrenches))
+    hit = next(m for m in h.driver.wrenches if m.header.frame_id == "rod")
+    assert hit.wrench.force.x < 0.0  # the wall pushes the rod back towards -x
+
+
+def test_reset_and_pause_services(harness) -> None:
+    from std_srvs.srv import SetBool, Trigger
+
+    h = harness({"robot": "planar_2r", "initial_position": [0.4, 0.0]}, torque_policy(lambda k: [30.0, 0.0]))
+    h.states_until(50)
+    reset = h.driver.create_client(Trigger, "sim/reset")
+    pause = h.driver.create_client(SetBool, "sim/pause")
+    assert reset.wait_for_service(timeout_sec=WAIT_S) and pause.wait_for_service(timeout_sec=WAIT_S)
+    fut = pause.call_async(SetBool.Request(data=True))
+    assert wait_for(fut.done) and fut.result().success
+    n_paused = len(h.driver.states)
+    PAUSE_CHECK_S = 0.3  # hundreds of steps would go by in this time if the sim were running
+    assert not wait_for(lambda: len(h.driver.states) > n_paused + 1, PAUSE_CHECK_S)
+    fut = reset.call_async(Trigger.Request())
+    assert wait_for(fut.done) and fut.result().success
+    fut = pause.call_async(SetBool.Request(data=False))
+    assert wait_for(fut.done)
+    n = len(h.driver.states)
+    states = h.states_until(n + 3)
+    _t, q, qd, _eff = arrays(states)
+    assert any(np.array_equal(q[k], [0.4, 0.0]) and np.array_equal(qd[k], [0.0, 0.0]) for k in range(n - 1, n + 3))
+    ts = [rosutil.stamp_ns(s.header.stamp) for s in states]
+    assert ts == sorted(ts) and len(set(ts)) == len(ts)  # time runs on through the reset
+
+
+def test_scripted_disturbance_in_the_link_frame(harness) -> None:
+    h = harness({"robot": "pendulum", "disturbance.link": "rod", "disturbance.force": [0.0, 0.0, 10.0],
+                 "disturbance.point": [0.0, 0.0, -2.0], "disturbance.frame": "link", "disturbance.start_s": 0.002,
+                 "disturbance.end_s": 0.004, "initial_position": [math.pi / 2]},
+                lambda k, s: command(s.header.stamp, [0.0], ["joint1"]))
+    h.states_until(6)
+    assert wait_for(lambda: len(h.driver.wrenches) >= 5)
+    fz = {rosutil.stamp_ns(m.header.stamp): (m.header.frame_id, m.wrench.force.x, m.wrench.force.z)
+          for m in h.driver.wrenches[:5]}
+    # rod along +x at q = pi/2: the link-frame +z force (along the rod, towards the joint) is world -x;
+    # by t = 2 ms gravity has turned the rod by 0.5 (3 g / 2 l) t^2 ~ 1.5e-5 rad, hence 1e-6 N
+    assert fz[2_000_000][0] == "rod" and fz[2_000_000][1] == pytest.approx(-10.0, abs=1e-6)
+    assert fz[1_000_000][0] == "" and fz[4_000_000][0] == ""
