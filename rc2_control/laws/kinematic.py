@@ -424,7 +424,9 @@ class KinematicObstacleAvoidance(KinematicCartesian):
     (move_speed = |ẋ_ref| (33), c = force_field_constant, l = force_field_limit): the tip is pushed
     sideways, to the right of the line towards the obstacle ("below" it in 001's figures), and the
     P term of Task 4 is off so that it does not pull the tip back into the obstacle. Once the
-    obstacle is behind, Task 4's tracking takes over again. If d < stop_limit (eq. (37)) the rest
+    obstacle is behind (|movement_dir − θ| > 90°) the tip merges back with the same field
+    ("identical to equation (35)"), so it keeps circling the obstacle on the side it took; out of
+    the interaction zone Task 4's tracking takes over again. If d < stop_limit (eq. (37)) the rest
     of the reference becomes the current point with zero velocity: the robot stops there.
 
     References:
@@ -442,6 +444,7 @@ class KinematicObstacleAvoidance(KinematicCartesian):
         self.stopped_at: Vec | None = None
         self.stop_time = -1.0
         self.avoiding_steps = 0
+        self.merging_steps = 0
         self.min_distance = math.inf
 
     def reset(self) -> None:
@@ -449,6 +452,7 @@ class KinematicObstacleAvoidance(KinematicCartesian):
         self.stopped_at = None
         self.stop_time = -1.0
         self.avoiding_steps = 0
+        self.merging_steps = 0
         self.min_distance = math.inf
 
     def desired(self, t: float, ref: Reference) -> tuple[Vec, Vec]:
@@ -474,14 +478,16 @@ class KinematicObstacleAvoidance(KinematicCartesian):
         theta = math.atan2(float(to_obs[1]), float(to_obs[0]))
         movement_dir = math.atan2(float(xd_d[1]), float(xd_d[0]))
         if abs(float(kin.wrap_angle(movement_dir - theta))) > math.pi / 2:
-            return super().task_velocity(t, q, x, x_d, xd_d)  # obstacle behind: merge back (Task 4)
-        self.avoiding_steps += 1
+            self.merging_steps += 1  # obstacle behind: merging back, with the same field (eq. (35))
+        else:
+            self.avoiding_steps += 1
         gain = speed * g.force_field_constant * g.force_field_limit / (d + g.force_field_limit)
         return np.asarray(xd_d + gain * np.array([math.sin(theta), -math.cos(theta)]), dtype=float)
 
     def status(self) -> dict[str, float]:
         out = super().status()
-        out.update(avoiding_steps=float(self.avoiding_steps), stop_time=float(self.stop_time),
+        out.update(avoiding_steps=float(self.avoiding_steps), merging_steps=float(self.merging_steps),
+                   stop_time=float(self.stop_time),
                    min_obstacle_distance=float(self.min_distance) if math.isfinite(self.min_distance) else -1.0)
         return out
 
