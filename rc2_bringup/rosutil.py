@@ -231,6 +231,12 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
     except ValueError as exc:
         sys.stderr.write(f"error: {exc}\n")
         status = 2
+    except RuntimeError:
+        # A SIGINT that lands while rclpy converts a taken message raises "Unable to convert call
+        # argument" from pybind11 instead of KeyboardInterrupt (seen under load, cf.
+        # ros/joint_state_publisher#117): a clean shutdown when the context is already going down.
+        if rclpy.ok():  # type: ignore[attr-defined]
+            raise
     finally:
         if node is not None:
             close = getattr(node, "close", None)

@@ -22,8 +22,9 @@ Topics out: /collision/residual (JointState, effort = r, one per sample, same st
 1000, transient-local so that a late-joining recorder still gets the first samples),
 /collision/detected (Bool, LATCHED_QOS, published on change), /collision/wrench (WrenchStamped,
 frame_id = isolated link, force in world axes identified as pinv(J_c^T) r at the assumed contact
-point; published every sample while detected, once zero on release), /diagnostics (isolated link,
-detection time, thresholds, gaps). Service ``~/reset`` (std_srvs/Trigger) clears a latched detection.
+point; published at detection, then every ``wrench_every`` samples while detected, once zero on
+release), /diagnostics (isolated link, detection time, thresholds, gaps, compute time per sample).
+Service ``~/reset`` (std_srvs/Trigger) clears a latched detection.
 
 References:
     002 §20 eqs. (174)-(182); docs/architecture.md (lockstep, integrating subscribers, bad input).
@@ -31,6 +32,7 @@ References:
 
 from __future__ import annotations
 
+import array
 import sys
 import time
 from collections import deque
@@ -87,6 +89,8 @@ class CollisionDetectorParams:
                              "applied effort is used", low=1, high=100000)
     gap_factor: float = param(1.5, "a stamp interval longer than gap_factor * nominal period is a gap",
                               low=1.01, high=100.0)
+    wrench_every: int = param(10, "while detected, publish /collision/wrench every this many samples", low=1,
+                              high=100000)
     contact_frames: tuple[str, ...] = param((), "per joint: frame of the assumed contact point when that joint "
                                             "is isolated (() = the link the joint moves)")
     contact_points: tuple[float, ...] = param((), "per joint: xyz of the assumed contact point in its frame, "
@@ -357,7 +361,7 @@ class CollisionDetectorNode(Node):
         st = self.detector.step(s.t, r)
         msg = self.res_msg
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(s.stamp_ns, 1_000_000_000)
-        msg.effort = r.tolist()
+        msg.effort = array.array("d", r)  # the typed fast path of the message setter
         self.res_pub.publish(msg)
         if st.changed:
             self._on_change(s, st.detected, st.isolated_joint, st.first_exceed_s)
@@ -365,7 +369,8 @@ class CollisionDetectorNode(Node):
                 st.isolated_joint + 1):
             self._set_isolation(s.t, st.isolated_joint)
         if st.detected and st.isolated_joint is not None:
-            self._publish_wrench(s, r, st.isolated_joint)
+            if st.changed or self.n_samples % self.p.wrench_every == 0:
+                self._publish_wrench(s, r, st.isolated_joint)
         elif self.wrench_active:
             self._publish_wrench(s, None, None)
         self.compute_s += time.perf_counter() - w0
