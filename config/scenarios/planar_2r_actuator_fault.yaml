@@ -3,7 +3,7 @@ description: >-
   The collision detector runs on the COMMANDED torque (torque_source: commanded), so the fault shows up
   in residual 2 only (r ~ u_applied - u_cmd) and is isolated to joint 2.
 robot: planar_2r
-duration: 2.5
+duration: 3.0
 record: [/joint_states, /joint_commands, /collision/residual, /collision/detected, /diagnostics]
 nodes:
   - module: sim
