@@ -1,0 +1,532 @@
+"""``rc2 topic list | info | echo | pub | hz``: the ``ros2 topic`` verbs, for a graph without ros2cli.
+
+Syntax and output follow ``ros2 topic`` (Jazzy) where they apply::
+
+    rc2 topic list [-t] [-c] [--include-hidden-topics]
+    rc2 topic info /joint_states [-v]
+    rc2 topic echo /joint_states [sensor_msgs/msg/JointState] [--once] [-n N] [--timeout S]
+    rc2 topic pub /joint_commands sensor_msgs/msg/JointState "{name: [joint1], effort: [1.0]}" [--once] [-r RATE]
+    rc2 topic hz /clock [--window N] [--duration S]
+
+``echo`` prints each message as YAML followed by ``---``; ``pub`` takes the message as YAML (a
+``builtin_interfaces/Time`` field may be given as ``now``). The node used by these tools is hidden
+(its name starts with ``_``). Discovery is direct (no daemon): the tools wait up to ``--spin-time``
+seconds for the graph to settle. ``--timeout`` / ``--duration`` are rc2 additions for scripts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import array
+import importlib
+import itertools
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import yaml
+
+# Discovery of a fresh participant on localhost takes 0.1-1 s, several seconds on a loaded machine.
+# Waits for something named (a topic, a node) end as soon as it is found; lists end once stable.
+DEFAULT_SPIN_TIME_S = 5.0
+
+
+class ToolError(Exception):
+    """A user error of a CLI tool (bad type name, bad message YAML): printed as one line, status 1."""
+
+
+# --- message helpers (rosidl_runtime_py is not installed) -----------------------------------------
+
+
+def get_message(type_name: str) -> Any:
+    """``pkg/msg/Name`` (or ``pkg/Name``) -> message class.
+
+    Raises:
+        ToolError: malformed name or unknown type.
+    """
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise ToolError(f"The passed message type '{type_name}' is invalid")
+    try:
+        return getattr(importlib.import_module(f"{parts[0]}.{parts[1]}"), parts[2])
+    except (ImportError, AttributeError) as exc:
+        raise ToolError(f"The message type '{type_name}' is invalid") from exc
+
+
+def message_to_ordereddict(msg: Any) -> dict[str, Any]:
+    """A message as nested dicts and lists, fields in definition order."""
+    out: dict[str, Any] = {}
+    for name in msg.get_fields_and_field_types():
+        out[name] = _to_plain(getattr(msg, name))
+    return out
+
+
+def _to_plain(value: Any) -> Any:
+    if hasattr(value, "get_fields_and_field_types"):
+        return message_to_ordereddict(value)
+    if isinstance(value, (list, tuple, array.array)) or type(value).__module__ == "numpy":
+        if hasattr(value, "tolist") and not isinstance(value, (list, tuple)):
+            value = value.tolist()
+        return [_to_plain(v) for v in value]
+    if isinstance(value, bytes):
+        return list(value)
+    return value
+
+
+def message_to_yaml(msg: Any) -> str:
+    """Like ``rosidl_runtime_py.message_to_yaml`` (what ``ros2 topic echo`` prints)."""
+    return yaml.dump(message_to_ordereddict(msg), allow_unicode=True, default_flow_style=False, sort_keys=False)
+
+
+_FLOAT_TYPES = {"float", "double"}
+_INT_TYPES = {"int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64", "byte", "octet", "char"}
+
+
+def _base_type(field_type: str) -> str:
+    t = field_type
+    if t.startswith("sequence<"):
+        t = t[len("sequence<"):].split(",")[0].rstrip(">")
+    return t.split("[")[0]
+
+
+def set_message_fields(msg: Any, values: Any, where: str = "") -> None:
+    """Fill ``msg`` from a mapping as parsed from YAML (``ros2 topic pub`` semantics).
+
+    Raises:
+        ToolError: unknown field or a value of the wrong kind, naming the field.
+    """
+    if values is None:
+        return
+    if not isinstance(values, dict):
+        raise ToolError(f"{where or 'message'}: expected a mapping of fields, got {values!r}")
+    types = msg.get_fields_and_field_types()
+    for key, value in values.items():
+        path = f"{where}.{key}" if where else str(key)
+        if key not in types:
+            raise ToolError(f"{path}: no such field in {type(msg).__name__} (fields: {', '.join(types)})")
+        ftype = types[key]
+        current = getattr(msg, key)
+        try:
+            if hasattr(current, "get_fields_and_field_types"):
+                if value == "now" and type(current).__name__ == "Time":
+                    ns = time.time_ns()
+                    current.sec, current.nanosec = divmod(ns, 1_000_000_000)
+                else:
+                    set_message_fields(current, value, path)
+                continue
+            base = _base_type(ftype)
+            is_seq = ftype.startswith("sequence<") or ftype.endswith("]")
+            if is_seq:
+                if not isinstance(value, list):
+                    raise ToolError(f"{path}: expected a list, got {value!r}")
+                if "/" in base:  # sequence of messages
+                    cls = get_message(base)
+                    items = []
+                    for i, v in enumerate(value):
+                        m = cls()
+                        set_message_fields(m, v, f"{path}[{i}]")
+                        items.append(m)
+                    setattr(msg, key, items)
+                    continue
+                value = [_convert(base, v, path) for v in value]
+            else:
+                value = _convert(base, value, path)
+            setattr(msg, key, value)
+        except (AssertionError, TypeError, ValueError) as exc:
+            raise ToolError(f"{path}: invalid value {value!r} for {ftype}: {exc}") from exc
+
+
+def _convert(base: str, v: Any, path: str) -> Any:
+    if base in _FLOAT_TYPES:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ToolError(f"{path}: expected a number, got {v!r}")
+        return float(v)
+    if base in _INT_TYPES:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ToolError(f"{path}: expected an integer, got {v!r}")
+        return v
+    if base == "boolean":
+        if not isinstance(v, bool):
+            raise ToolError(f"{path}: expected true or false, got {v!r}")
+        return v
+    if base.startswith("string") or base.startswith("wstring"):
+        return str(v)
+    return v
+
+
+# --- a short-lived CLI node ----------------------------------------------------------------------
+
+
+@contextmanager
+def cli_node(name: str = "topic") -> Iterator[Any]:
+    """A hidden rclpy node for one CLI command; shuts rclpy down afterwards."""
+    import rclpy
+    from rclpy.node import Node
+
+    rclpy.init(args=[])
+    node = Node(f"_rc2_{name}_{os.getpid()}", start_parameter_services=False)
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()  # type: ignore[attr-defined]
+
+
+def sleep_spin(node: Any, until: float, step_s: float = 0.02) -> None:
+    """Spin ``node`` until the monotonic clock reaches ``until``."""
+    import rclpy
+
+    while time.monotonic() < until:
+        rclpy.spin_once(node, timeout_sec=max(0.0, min(step_s, until - time.monotonic())))
+
+
+def spin_until(node: Any, done: Callable[[], bool], timeout_s: float | None, step_s: float = 0.02) -> bool:
+    """Spin ``node`` until ``done()`` or ``timeout_s`` (None: forever); True if done."""
+    import rclpy
+
+    deadline = None if timeout_s is None else time.monotonic() + timeout_s
+    while not done():
+        if deadline is not None and time.monotonic() >= deadline:
+            return False
+        rclpy.spin_once(node, timeout_sec=step_s)
+    return True
+
+
+def settle_graph(node: Any, query: Callable[[], Any], spin_time_s: float, stable_s: float = 0.3,
+                 until: Callable[[Any], bool] | None = None, min_s: float = 1.0) -> Any:
+    """Spin while discovery goes on and return ``query()``.
+
+    With ``until``: as soon as ``until(query())`` holds (at most ``spin_time_s``). Without: once
+    the answer has not changed for ``stable_s`` after at least ``min_s`` (at most ``spin_time_s``).
+    """
+    import rclpy
+
+    t0 = time.monotonic()
+    deadline = t0 + spin_time_s
+    last = query()
+    last_change = t0
+    while time.monotonic() < deadline:
+        if until is not None and until(last):
+            break
+        rclpy.spin_once(node, timeout_sec=0.05)
+        now = query()
+        if now != last:
+            last, last_change = now, time.monotonic()
+        elif until is None and time.monotonic() - t0 >= min_s and time.monotonic() - last_change >= stable_s:
+            break
+    return last
+
+
+def _hidden(name: str) -> bool:
+    return any(part.startswith("_") for part in name.split("/") if part)
+
+
+def topic_types(node: Any, topic: str) -> list[str]:
+    return [types for name, types in node.get_topic_names_and_types() if name == topic for types in types]
+
+
+def resolve_topic(topic: str) -> str:
+    return topic if topic.startswith("/") else "/" + topic
+
+
+def qos_for_publishers(node: Any, topic: str, depth: int = 100) -> Any:
+    """A subscription QoS compatible with every current publisher (as ``ros2 topic echo`` adapts)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    infos = node.get_publishers_info_by_topic(topic)
+    reliable = bool(infos) and all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+    latched = bool(infos) and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+    return QoSProfile(depth=depth,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def wait_for_type(node: Any, topic: str, timeout_s: float | None) -> str | None:
+    warned = False
+    t0 = time.monotonic()
+    found: list[str] = []
+
+    def have() -> bool:
+        nonlocal warned
+        found[:] = topic_types(node, topic)
+        if not found and not warned and time.monotonic() - t0 > 1.0:
+            sys.stderr.write(f"WARNING: topic [{topic}] does not appear to be published yet\n")
+            warned = True
+        return bool(found)
+
+    if not spin_until(node, have, timeout_s):
+        return None
+    return found[0]
+
+
+# --- verbs ----------------------------------------------------------------------------------------
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        topics = settle_graph(node, lambda: sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types()),
+                              args.spin_time)
+    topics = [(n, t) for n, t in topics if args.include_hidden_topics or not _hidden(n)]
+    if args.count_topics:
+        print(len(topics))
+        return 0
+    for name, types in topics:
+        print(f"{name} [{', '.join(types)}]" if args.show_types else name)
+    return 0
+
+
+def _qos_text(q: Any) -> list[str]:
+    def name(x: Any) -> str:
+        return str(getattr(x, "name", x)).upper()
+
+    return [
+        f"  Reliability: {name(q.reliability)}",
+        f"  History (Depth): {name(q.history)} ({q.depth})",
+        f"  Durability: {name(q.durability)}",
+        f"  Lifespan: {q.lifespan.nanoseconds} nanoseconds" if hasattr(q.lifespan, "nanoseconds") else "",
+        f"  Deadline: {q.deadline.nanoseconds} nanoseconds" if hasattr(q.deadline, "nanoseconds") else "",
+        f"  Liveliness: {name(q.liveliness)}",
+    ]
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    topic = resolve_topic(args.topic)
+    with cli_node() as node:
+        settle_graph(node, lambda: topic_types(node, topic), args.spin_time, until=bool)
+        settle_graph(node, lambda: (node.count_publishers(topic), node.count_subscribers(topic)), args.spin_time)
+        types = topic_types(node, topic)
+        if not types:
+            sys.stderr.write(f"Unknown topic '{topic}'\n")
+            return 1
+        pubs = node.get_publishers_info_by_topic(topic)
+        subs = node.get_subscriptions_info_by_topic(topic)
+        print(f"Type: {', '.join(types)}")
+        print("")
+        print(f"Publisher count: {len(pubs)}")
+        if args.verbose:
+            _print_endpoints(pubs)
+        print("")
+        print(f"Subscription count: {len(subs)}")
+        if args.verbose:
+            _print_endpoints(subs)
+    return 0
+
+
+def _print_endpoints(infos: list[Any]) -> None:
+    for i in infos:
+        print("")
+        print(f"Node name: {i.node_name}")
+        print(f"Node namespace: {i.node_namespace}")
+        print(f"Topic type: {i.topic_type}")
+        print(f"Endpoint type: {getattr(i.endpoint_type, 'name', i.endpoint_type)!s}")
+        print("QoS profile:")
+        for line in _qos_text(i.qos_profile):
+            if line:
+                print(line)
+
+
+def cmd_echo(args: argparse.Namespace) -> int:
+    topic = resolve_topic(args.topic)
+    limit = 1 if args.once else args.n
+    with cli_node("echo") as node:
+        type_name = args.type or wait_for_type(node, topic, args.timeout)
+        if type_name is None:
+            sys.stderr.write(f"timeout: no publisher of {topic} within {args.timeout} s\n")
+            return 1
+        cls = get_message(type_name)
+        got = 0
+
+        def on_msg(msg: Any) -> None:
+            nonlocal got
+            if limit is not None and got >= limit:
+                return
+            got += 1
+            if args.field:
+                value: Any = msg
+                for part in args.field.split("."):
+                    value = getattr(value, part)
+                sys.stdout.write(yaml.dump(_to_plain(value), default_flow_style=False, sort_keys=False))
+            else:
+                sys.stdout.write(message_to_yaml(msg))
+            sys.stdout.write("---\n")
+            sys.stdout.flush()
+
+        # give publishers a moment to be discovered so that the QoS can be matched to them
+        spin_until(node, lambda: node.count_publishers(topic) > 0, min(args.spin_time, args.timeout or 1e9))
+        node.create_subscription(cls, topic, on_msg, qos_for_publishers(node, topic))
+        try:
+            ok = spin_until(node, lambda: limit is not None and got >= limit, args.timeout)
+        except KeyboardInterrupt:
+            return 0
+        if not ok and args.timeout is not None and got == 0:
+            sys.stderr.write(f"timeout: no message on {topic} within {args.timeout} s\n")
+            return 1
+    return 0
+
+
+def cmd_pub(args: argparse.Namespace) -> int:
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    topic = resolve_topic(args.topic)
+    cls = get_message(args.type)
+    try:
+        values = yaml.safe_load(args.values) if args.values else {}
+    except yaml.YAMLError as exc:
+        raise ToolError(f"the passed value is not valid YAML: {exc}") from exc
+    msg = cls()
+    set_message_fields(msg, values)
+    times = 1 if args.once else args.times
+    wait_n = args.wait_matching_subscriptions
+    if wait_n is None:
+        wait_n = 1 if times is not None else 0
+    qos = QoSProfile(depth=args.qos_depth,
+                     reliability=ReliabilityPolicy.BEST_EFFORT if args.qos_reliability == "best_effort"
+                     else ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL if args.qos_durability == "transient_local"
+                     else DurabilityPolicy.VOLATILE)
+    with cli_node("pub") as node:
+        pub = node.create_publisher(cls, topic, qos)
+        if wait_n > 0:
+            if not spin_until(node, lambda: pub.get_subscription_count() >= wait_n, args.timeout):
+                sys.stderr.write(f"timeout: fewer than {wait_n} subscriptions of {topic} within {args.timeout} s\n")
+                return 1
+        print("publisher: beginning loop")
+        period = 1.0 / args.rate if args.rate > 0 else math.inf
+        count = 0
+        next_t = time.monotonic()
+        try:
+            while times is None or count < times:
+                count += 1
+                print(f"publishing #{count}: {msg!r}\n", flush=True)
+                pub.publish(msg)
+                if times is not None and count >= times:
+                    break
+                next_t += period
+                sleep_spin(node, next_t, step_s=min(0.05, period))
+            # keep the publisher alive a moment so that the last message is delivered
+            spin_until(node, lambda: False, args.keep_alive)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def cmd_hz(args: argparse.Namespace) -> int:
+    topic = resolve_topic(args.topic)
+    with cli_node("hz") as node:
+        type_name = wait_for_type(node, topic, args.timeout)
+        if type_name is None:
+            sys.stderr.write(f"timeout: no publisher of {topic} within {args.timeout} s\n")
+            return 1
+        cls = get_message(type_name)
+        stamps: list[float] = []
+
+        def on_msg(_msg: Any) -> None:
+            stamps.append(time.monotonic())
+            del stamps[:-(args.window + 1)]
+
+        spin_until(node, lambda: node.count_publishers(topic) > 0, args.spin_time)
+        node.create_subscription(cls, topic, on_msg, qos_for_publishers(node, topic))
+        t_end = None if args.duration is None else time.monotonic() + args.duration
+        next_report = time.monotonic() + 1.0
+        reported_at = -1.0
+        try:
+            while t_end is None or time.monotonic() < t_end:
+                sleep_spin(node, next_report)
+                next_report += 1.0
+                if len(stamps) < 2 or stamps[-1] == reported_at:
+                    if not stamps:
+                        print("no new messages")
+                    continue
+                reported_at = stamps[-1]
+                d = [b - a for a, b in itertools.pairwise(stamps)]
+                mean = sum(d) / len(d)
+                std = math.sqrt(sum((x - mean) ** 2 for x in d) / len(d))
+                print(f"average rate: {1.0 / mean:.3f}\n\tmin: {min(d):.3f}s max: {max(d):.3f}s "
+                      f"std dev: {std:.5f}s window: {len(d) + 1}", flush=True)
+        except KeyboardInterrupt:
+            pass
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rc2 topic", description="Various topic related sub-commands (as ros2 topic).")
+    sub = ap.add_subparsers(dest="verb", metavar="VERB")
+
+    def spin(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S,
+                       help="seconds to wait for discovery (default %(default)s)")
+
+    p = sub.add_parser("list", help="Output a list of available topics")
+    p.add_argument("-t", "--show-types", action="store_true", help="Additionally show the topic type")
+    p.add_argument("-c", "--count-topics", action="store_true", help="Only display the number of topics discovered")
+    p.add_argument("--include-hidden-topics", action="store_true", help="Consider hidden topics as well")
+    spin(p)
+    p.set_defaults(func=cmd_list)
+
+    p = sub.add_parser("info", help="Print information about a topic")
+    p.add_argument("topic")
+    p.add_argument("-v", "--verbose", action="store_true", help="Print node, endpoint type and QoS of each endpoint")
+    spin(p)
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("echo", help="Output messages from a topic")
+    p.add_argument("topic")
+    p.add_argument("type", nargs="?", default=None, help="message type (default: discovered)")
+    p.add_argument("--once", action="store_true", help="Print the first message received and then exit")
+    p.add_argument("-n", type=int, default=None, metavar="N", help="Print N messages and then exit")
+    p.add_argument("--field", default=None, help="Echo a selected field of a message (e.g. position)")
+    p.add_argument("--timeout", type=float, default=None, help="give up after S seconds without a message")
+    spin(p)
+    p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser("pub", help="Publish a message to a topic")
+    p.add_argument("topic")
+    p.add_argument("type", help="message type, e.g. sensor_msgs/msg/JointState")
+    p.add_argument("values", nargs="?", default="{}", help="values of the message fields in YAML")
+    p.add_argument("-r", "--rate", type=float, default=1.0, help="Publishing rate in Hz (default: 1)")
+    p.add_argument("-1", "--once", action="store_true", help="Publish one message and exit")
+    p.add_argument("-t", "--times", type=int, default=None, help="Publish this number of times and then exit")
+    p.add_argument("-w", "--wait-matching-subscriptions", type=int, default=None,
+                   help="Wait for N matching subscriptions (default 1 with --once/--times, else 0)")
+    p.add_argument("--keep-alive", type=float, default=0.1, help="Keep publishing node alive for S s after the last")
+    p.add_argument("--qos-reliability", choices=("reliable", "best_effort"), default="reliable")
+    p.add_argument("--qos-durability", choices=("volatile", "transient_local"), default="volatile")
+    p.add_argument("--qos-depth", type=int, default=10)
+    p.add_argument("--timeout", type=float, default=None, help="give up waiting for subscriptions after S seconds")
+    p.set_defaults(func=cmd_pub)
+
+    p = sub.add_parser("hz", help="Print the average publishing rate to screen")
+    p.add_argument("topic")
+    p.add_argument("-w", "--window", type=int, default=10000, help="window size, in # of messages")
+    p.add_argument("--duration", type=float, default=None, help="exit after S seconds")
+    p.add_argument("--timeout", type=float, default=None, help="give up after S seconds without a publisher")
+    spin(p)
+    p.set_defaults(func=cmd_hz)
+    return ap
+
+
+def run_verbs(ap: argparse.ArgumentParser, argv: list[str] | None) -> int:
+    args = ap.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        ap.print_help()
+        return 2
+    try:
+        return int(args.func(args))
+    except ToolError as exc:
+        sys.stderr.write(f"{ap.prog}: error: {exc}\n")
+        return 1
+    except KeyboardInterrupt:
+        return 0
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_verbs(build_parser(), argv)
