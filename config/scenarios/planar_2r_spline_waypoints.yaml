@@ -10,6 +10,9 @@ nodes:
     name: sim
     parameters:
       rate_hz: 1000.0
+      # the controller answers state 0 only once the planner (a separate process) has published the
+      # trajectory: allow for the planner's start-up and planning time, so that no step times out
+      lockstep_timeout_s: 20.0
       initial_position: [0.0, 0.0]
     required: true
   - module: trajectory_planner

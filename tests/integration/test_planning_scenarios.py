@@ -32,6 +32,14 @@ T_STAR_TOL = 1e-5  # [s] bisection tolerance 1e-6 s + one-sided sampling of the 
 # The feed-forward torque peaks at t = T*/4, between two 1 ms samples; before the switch it rises by at most
 # m g (l/2) cos(pi/6) qd_max ~ 300 N m/s, so the largest sample is within 0.3 N m of 200 N m.
 REACH_TOL_NM = 0.5
+# The commanded torque adds the PD correction Kp e: the simulator's semi-implicit Euler runs ahead of a
+# constant-acceleration motion by a dt t / 2 (1.7e-3 rad at T*/4 for a = 11.3 rad/s^2) until the PD pulls it
+# back (measured lead 7e-4 rad at T*/4), so the command peaks about Kp e = 2000 x 7e-4 = 1.4 N m below the
+# feed-forward. 2.5 N m (1.25 % of the limit) covers that and the sampling above.
+CMD_REACH_TOL_NM = 2.5
+# Along the swing-up the same lead bounds |q - q_plan| (measured 8e-4 rad); 2e-3 rad is the a dt t / 2 bound
+# at T*/4 with margin, far below any real tracking failure (a 1 ms late start alone gives 3.4e-3 rad).
+PENDULUM_TRACK_TOL_RAD = 2e-3
 CLAMP_EXACT = 1e-9  # the controller clamps commands to the URDF limit: never above it
 # End at pi at rest: 0.78 s after the plan ends, PD (kp 2000, kd 300 on I = 13.3 kg m^2: omega 12 rad/s,
 # zeta 0.9) has removed any residual error far below these.
@@ -93,11 +101,13 @@ def test_pendulum_min_time_swing_up(run_scenario) -> None:  # type: ignore[no-un
     assert abs(js.position[-1, 0] - math.pi) <= END_TOL_RAD, js.position[-1]
     assert abs(js.velocity[-1, 0]) <= END_VEL_TOL, js.velocity[-1]
     err = np.abs(js.position[:, 0] - law.evaluate(js.t)[0][:, 0])
-    assert err.max() <= TRACK_TOL_RAD, f"max |q - q_plan| = {err.max():.3g} rad at t = {js.t[err.argmax()]:.3f}"
+    assert err.max() <= PENDULUM_TRACK_TOL_RAD, f"max |q - q_plan| = {err.max():.3g} rad at t = {js.t[err.argmax()]:.3f}"
     cmd = res.bag.joint_states("/joint_commands")
     peak_cmd = float(np.abs(cmd.effort).max())
     assert peak_cmd <= TAU_MAX + CLAMP_EXACT
-    assert peak_cmd >= TAU_MAX - REACH_TOL_NM, f"commanded torque peaks at {peak_cmd:.3f} N m only"
+    assert peak_cmd >= TAU_MAX - CMD_REACH_TOL_NM, f"commanded torque peaks at {peak_cmd:.3f} N m only"
+    applied = float(np.abs(js.effort).max())  # what the simulated actuator applied (after its own clamp)
+    assert TAU_MAX - CMD_REACH_TOL_NM <= applied <= TAU_MAX + CLAMP_EXACT, applied
     ref = res.bag.joint_states("/controller/reference")  # effort = model feed-forward along the plan
     peak_ff = float(np.abs(ref.effort).max())
     assert TAU_MAX - REACH_TOL_NM <= peak_ff <= TAU_MAX + CLAMP_EXACT, peak_ff
