@@ -18,11 +18,12 @@ nodes:
   - module: trajectory_planner
     name: trajectory_planner
     parameters:
-      timing_law: quintic
+      timing_law: spline
       start: {position: [0.0, 0.0]}
       waypoints:
         positions: [0.0, 0.0, 0.8, 0.6, -0.3, 1.2, 0.6, -0.6, 0.0, 0.8, 0.9, 0.2, 0.3, -0.4]
         times: [0.0, 0.7, 1.4, 2.1, 2.8, 3.5, 4.2]
+    required: true
   - module: controller
     name: controller
     parameters:

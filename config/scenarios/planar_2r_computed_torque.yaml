@@ -21,6 +21,7 @@ nodes:
       timing_law: quintic
       start: {position: [0.0, 0.0]}
       goal: {position: [1.0, 0.5], duration_s: 2.0}
+    required: true
   - module: controller
     name: controller
     parameters:

@@ -1,8 +1,8 @@
 description: |
   planar_2r_computed_torque with a 20 % mass error: the controller believes every link 0.8 times as
   heavy as it is. Plain computed torque (002 eq. (87)) then tracks with a visible error;
-  --set controller.law=robust (003 robust control with boundary layer, rho = 70 and eps = 1e-3 as
-  in 003 Problem 8.13) keeps a smaller one.
+  --set controller.law=robust (003 robust control with boundary layer, rho = 70 as
+  in 003 Problem 8.13, eps = 0.01 sized for the 1 kHz loop) keeps a smaller one.
 robot: planar_2r
 duration: 2.5
 record: [/joint_states, /joint_commands, controller/reference, /joint_trajectory]
@@ -20,11 +20,12 @@ nodes:
       timing_law: quintic
       start: {position: [0.0, 0.0]}
       goal: {position: [1.0, 0.5], duration_s: 2.0}
+    required: true
   - module: controller
     name: controller
     parameters:
       law: computed_torque
       wait_for_trajectory: true
       model: {mass_scale: [0.8]}
-      gains: {kp: [100.0, 100.0], kd: [20.0, 20.0], rho: 70.0, epsilon: 0.001}
+      gains: {kp: [100.0, 100.0], kd: [20.0, 20.0], rho: 70.0, epsilon: 0.01}
     required: true

@@ -301,12 +301,18 @@ def test_tracking_laws_converge_on_the_exact_model(model, name) -> None:
 
 def test_lyapunov_solution_of_the_robust_law() -> None:
     kp, kd = np.array([100.0, 50.0]), np.array([20.0, 15.0])
-    Q = lyapunov_q(kp, kd)
     n = 2
     H = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(kp), -np.diag(kd)]])
     LYAP_TOL = 1e-9  # linear solve of a 16x16 system
-    np.testing.assert_allclose(H.T @ Q + Q @ H, -np.eye(4), atol=LYAP_TOL)
-    assert np.linalg.eigvalsh(Q).min() > 0
+    for p_e, p_v in ((1.0, 1.0), (kp, 1.0), (np.array([3.0, 4.0]), 0.5)):
+        Q = lyapunov_q(kp, kd, p_e, p_v)
+        P = np.diag(np.concatenate([np.broadcast_to(p_e, (2,)), [p_v, p_v]]))
+        np.testing.assert_allclose(H.T @ Q + Q @ H, -P, atol=LYAP_TOL)
+        assert np.linalg.eigvalsh(Q).min() > 0
+    # closed form of the sliding line per joint: b = p_e / (2 kp), c = (b + p_v / 2) / kd
+    Q = lyapunov_q(kp, kd, kp, 1.0)
+    np.testing.assert_allclose(np.diag(Q[n:, :n]), 0.5, atol=LYAP_TOL)
+    np.testing.assert_allclose(np.diag(Q[n:, n:]), 1.0 / kd, atol=LYAP_TOL)
 
 
 def _max_tracking_error(model, law, plant, duration=4.0) -> float:
@@ -325,9 +331,9 @@ def test_robust_law_beats_computed_torque_with_20_percent_mass_error(model) -> N
     """Issue 4 / 003 Problem 8.13: with a 20 % mass error the robust law keeps a smaller error."""
     plant = model
     believed = model.with_mass_scale(0.8)
-    gains = TrackingGains(kp=(25.0,), kd=(10.0,))
+    gains = TrackingGains(kp=(100.0,), kd=(20.0,))
     e_ct = _max_tracking_error(model, make_law("computed_torque", believed, gains), plant)
-    robust = make_law("robust", believed, RobustGains(kp=(25.0,), kd=(10.0,), rho=70.0, epsilon=1e-3))
+    robust = make_law("robust", believed, RobustGains(kp=(100.0,), kd=(20.0,), rho=70.0, epsilon=1e-2))
     e_rob = _max_tracking_error(model, robust, plant)
     assert e_rob < 0.5 * e_ct, (e_rob, e_ct)
 
