@@ -105,11 +105,14 @@ class GraphMonitor:
         rclpy.init(args=[], context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("_rc2_launch", context=self.context, start_parameter_services=False)
         self.clock_s: float | None = None
+        self.first_clock: tuple[float, float] | None = None  # (sim s, wall monotonic s) of the first /clock
         self._lock = threading.Lock()
 
         def on_clock(msg: Any) -> None:
             with self._lock:
                 self.clock_s = stamp_ns(msg.clock) * 1e-9
+                if self.first_clock is None:
+                    self.first_clock = (self.clock_s, time.monotonic())
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # matches any publisher
         self.node.create_subscription(Clock, "/clock", on_clock, qos)
@@ -324,8 +327,10 @@ class Launcher:
                 if graph_ready:
                     self.log(f"graph ready after {now - T_START:.2f} s: {what}")
             if t_sim is not None and t_sim >= sc.duration - 1e-9:
-                self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall "
-                         f"({t_sim / max(now - t_run, 1e-9):.2f}x real time)")
+                first = self.monitor.first_clock
+                rtf = "" if first is None or now <= first[1] else (
+                    f", {(t_sim - first[0]) / (now - first[1]):.3f}x real time since the first /clock")
+                self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall{rtf}")
                 return self._shutdown(0)
             if now - last_progress >= PROGRESS_EVERY_WALL_S:
                 last_progress = now
