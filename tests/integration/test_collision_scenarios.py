@@ -207,3 +207,13 @@ def test_planar_3r_free_motion_no_false_alarm(run_scenario) -> None:
     floor_5 = np.max(np.abs(r5), axis=0)
     print(f"residual noise floor [N m]: exact {floor_exact}, 5 % mass error {floor_5}")
     assert np.max(floor_5) > 100 * NOISE_TOL  # the model error is visible: thresholds must be calibrated
+    # thresholds calibrated on a DIFFERENT collision-free motion (the benchmark's multi-sine, 10 s on the
+    # pybullet core, same 5 % error) still give no detection on this run
+    from rc2_control import bench_collision
+    from rc2_control.collision import calibrate_thresholds
+
+    cal_run = bench_collision.simulate(RobotModel.from_robot("planar_3r"), 10.0)
+    th = calibrate_thresholds(bench_collision.residuals(RobotModel.from_robot("planar_3r").with_mass_scale(1.05),
+                                                        cal_run), factor=1.5, min_threshold=THRESHOLD)
+    print(f"thresholds calibrated with a 5 % mass error [N m]: {th}")
+    assert np.all(np.abs(r5) < th)
