@@ -23,6 +23,7 @@ from rc2_planning.cartesian import (
     CartesianTrajectory,
     LinearPath,
     joint_trajectory_from_cartesian,
+    quaternion_from_matrix,
     solve_position_ik,
 )
 from rc2_planning.mintime import TimeScaled, dense_times, min_time_torque, min_time_uniform_scaling, torques_along
@@ -338,8 +339,24 @@ class Planner:
                     break
                 k *= math.sqrt(worst) * 1.001
             traj = scaled
-        cart = traj.evaluate(joints.t)
-        return self._finish(None, joints, cart)
+        path_samples = traj.evaluate(joints.t)
+        return self._finish(None, joints, self._with_joint_orientation(path_samples, joints))
+
+    def _with_joint_orientation(self, c: CartesianSamples, joints: SampledTrajectory) -> CartesianSamples:
+        """Cartesian samples whose orientation and angular rates are those the joint motion produces.
+
+        Position-only IK leaves the orientation to the arm (a planar arm cannot hold it): the published
+        orientation is ``fk(q)``, the angular velocity ``J_w qd`` and acceleration ``J_w qdd + Jdot_w qd``.
+        """
+        quats = np.empty_like(c.quaternion)
+        twist, accel = c.twist.copy(), c.accel.copy()
+        for j in range(joints.t.size):
+            q, qd, qdd = joints.q[j], joints.qd[j], joints.qdd[j]
+            quats[j] = quaternion_from_matrix(self.model.fk(q)[:3, :3])
+            J = self.model.jacobian(q)
+            twist[j, 3:] = J[3:] @ qd
+            accel[j, 3:] = J[3:] @ qdd + self.model.jacobian_dot_qd(q, qd)[3:]
+        return CartesianSamples(c.t, c.position, quats, twist, accel)
 
 
 def peak_torque(model: PlannerModel, law: TimingLaw, samples: int = 2001) -> FloatArray:

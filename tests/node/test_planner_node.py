@@ -30,6 +30,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint, MultiDOFJ
 
 from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
+from rc2_planning.cartesian import quaternion_from_matrix
 from rc2_planning.nodes.planner_node import PlannerNode, main
 from rc2_planning.timing import Quintic
 
@@ -245,10 +246,32 @@ def test_cartesian_goal_line_and_unreachable(harness) -> None:
     _, q, _, _ = _arrays(h.listener.trajs[0])
     fk_end = model.fk(q[-1])[:3, 3]
     np.testing.assert_allclose(fk_end, [1.0, 0.0, 0.4], atol=1e-6)
+    # the published orientation is the one the joint motion produces (a planar arm cannot hold it)
+    assert len(q) == len(cart.points)
+    for j in (0, len(q) // 2, len(q) - 1):
+        r = cart.points[j].transforms[0].rotation
+        np.testing.assert_allclose([r.x, r.y, r.z, r.w], quaternion_from_matrix(model.fk(q[j])[:3, :3]), atol=EXACT)
     goal.pose.position.x = 2.5  # beyond the 1.6 m reach
     h.listener.cart_pub.publish(goal)
     assert wait_for(lambda: h.planner.n_rejected == 1)
     assert "unreachable" in h.planner.last_reason
+
+
+def test_scripted_goal_waits_for_the_first_joint_state(harness) -> None:
+    """Without start.position the planner plans from the first /joint_states it receives."""
+    h = harness({"timing_law": "raised_cosine", "goal.position": [0.5, 0.5], "goal.duration_s": 1.0})
+    pub = h.listener.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
+    assert wait_for(lambda: pub.get_subscription_count() >= 1)
+    time.sleep(QUIET_S)  # bounded observation window: nothing may be planned before a state arrives
+    assert not h.listener.trajs
+    state = JointState()
+    state.name = ["joint2", "joint1"]
+    state.position = [-0.2, 0.1]
+    state.velocity = [0.0, 0.0]
+    pub.publish(state)
+    assert wait_for(lambda: len(h.listener.trajs) == 1)
+    np.testing.assert_allclose(list(h.listener.trajs[0].points[0].positions), [0.1, -0.2], atol=EXACT)
+    np.testing.assert_allclose(list(h.listener.trajs[0].points[-1].positions), [0.5, 0.5], atol=EXACT)
 
 
 def test_bad_configuration_refuses_to_start() -> None:
