@@ -65,7 +65,7 @@ TORQUE_SOURCES = ("applied", "commanded")
 # /collision/residual: reliable and deep like STATE_QOS, and transient-local so that a subscriber that
 # matches late (a recorder discovering topics one by one) still receives the first samples of the run.
 RESIDUAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)  # type: ignore[no-untyped-call]
 
 
 @dataclass(frozen=True)
