@@ -98,6 +98,12 @@ class CircleParams:
                            low=0.0)
 
 
+#: parameter groups of the node: prefix -> dataclass; ``gains.`` depends on the law (see all_param_classes)
+PARAMETER_GROUPS: dict[str, type[Any]] = {
+    "": ControllerParams, "model.": ModelParams, "setpoint.": SetpointParams, "circle.": CircleParams,
+}
+
+
 def believed_model(robot: str, p: ModelParams) -> RobotModel:
     """RobotModel.from_robot(robot).with_mass_scale(...).with_payload(...)."""
     model = RobotModel.from_robot(robot)
@@ -580,8 +586,7 @@ def _rot_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
 
 def all_param_classes(law: str) -> list[tuple[str, type]]:
     """(prefix, dataclass) pairs the node declares for a given law (for config validation)."""
-    return [("", ControllerParams), ("model.", ModelParams), ("setpoint.", SetpointParams),
-            ("circle.", CircleParams), ("gains.", LAWS[law].Gains)]
+    return [*PARAMETER_GROUPS.items(), ("gains.", LAWS[law].Gains)]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -190,9 +190,9 @@ def test_wait_for_trajectory_then_follow_and_hold_last_point(harness) -> None:
     h.sim.send(0.0, [0.0, 0.0], [0.0, 0.0])
     assert not wait_for(lambda: len(h.sim.cmds) > 0, NO_REPLY_S), "answered before any trajectory"
     h.sim.traj_pub.publish(_traj([(1.0, [1.0, 0.5], [0.0, 0.0])]))
-    assert wait_for(lambda: h.ctrl.traj_pending is not None)
-    assert h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0]) is not None  # trajectory starts at t = 0.001
-    assert h.sim.answer(0.501, [0.0, 0.0], [0.0, 0.0]) is not None
+    # the waiting state (t = 0) is answered as soon as the trajectory arrives; the trajectory starts there
+    assert wait_for(lambda: any(rosutil.stamp_ns(c.header.stamp) == 0 for c in h.sim.cmds)), "state 0 unanswered"
+    assert h.sim.answer(0.5, [0.0, 0.0], [0.0, 0.0]) is not None
     assert h.sim.answer(5.0, [0.0, 0.0], [0.0, 0.0]) is not None
     assert wait_for(lambda: len(h.sim.refs) >= 3)
     mid, end = h.sim.refs[-2], h.sim.refs[-1]
@@ -324,3 +324,41 @@ def test_reflex_reaction_pushes_along_the_residual(harness) -> None:
     cmd = h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0])
     assert cmd is not None
     np.testing.assert_allclose(cmd.effort, model.gravity(np.zeros(2)) + 2.0 * np.array([3.0, -1.0]), atol=G_TOL)
+
+
+def test_goal_tolerance_violation_after_goal_time_aborts(harness) -> None:
+    h = harness({"law": "pd_gravity", "goal_tolerance": [0.01], "goal_time_tolerance_s": 0.5})
+    assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
+    h.sim.traj_pub.publish(_traj([(0.2, [0.1, 0.0], [0.0, 0.0])]))
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
+    assert h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert h.sim.answer(0.6, [0.0, 0.0], [0.0, 0.0]) is not None  # within goal time: not judged yet
+    assert h.ctrl.state == "running"
+    assert h.sim.answer(0.8, [0.0, 0.0], [0.0, 0.0]) is not None  # 0.8 > 0.201 + 0.5, |e| = 0.1 > 0.01
+    assert h.ctrl.state == "aborted"
+    assert "goal tolerance violated on joint1" in h.ctrl.diag.message
+
+
+def test_hold_reaction_holds_where_the_collision_was_detected(harness) -> None:
+    h = harness({"law": "pd_gravity", "reaction": "hold", "setpoint.position": [1.0, 1.0]})
+    assert h.sim.answer(0.0, [0.2, 0.3], [0.0, 0.0]) is not None
+    h.sim.coll_pub.publish(Bool(data=True))
+    assert wait_for(lambda: h.ctrl.state == "reacting")
+    np.testing.assert_allclose(h.ctrl.ref.q, [0.2, 0.3])
+    model = RobotModel.from_robot("planar_2r")
+    cmd = h.sim.answer(0.001, [0.2, 0.3], [0.0, 0.0])
+    assert cmd is not None
+    np.testing.assert_allclose(cmd.effort, model.gravity(np.array([0.2, 0.3])), atol=G_TOL)
+
+
+def test_velocity_law_fills_the_velocity_field(harness) -> None:
+    from rc2_control.laws import LAWS
+
+    velocity_laws = sorted(n for n, c in LAWS.items() if c.command_mode == "velocity")
+    if not velocity_laws:
+        pytest.skip("no velocity-output law registered")
+    h = harness({"law": velocity_laws[0], "setpoint.position": [0.5, 0.5]})
+    cmd = h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0])
+    assert cmd is not None
+    assert len(cmd.velocity) == 2 and len(cmd.effort) == 0
+    assert np.isfinite(cmd.velocity).all()
