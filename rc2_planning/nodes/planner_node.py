@@ -42,6 +42,7 @@ from trajectory_msgs.msg import (
 from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
 from rc2_control.params import param
+from rc2_control.robots import load_robot_spec
 from rc2_planning.planner import TIMING_LAWS, GoalRejected, Limits, Plan, Planner
 
 CARTESIAN_OUTPUTS = ("cartesian", "joint", "both")
@@ -66,8 +67,8 @@ class PlannerParams:
     start_tolerance: float = param(1e-3, "max |start - first waypoint| for a waypoint at t = 0 [rad]", low=0.0)
     cartesian_output: str = param("cartesian", "Cartesian goals publish /cartesian_trajectory, "
                                   "/joint_trajectory (IK) or both", choices=CARTESIAN_OUTPUTS)
-    viscous_friction: tuple[float, ...] = param((), "viscous friction added to the torque check [N m s/rad]",
-                                                low=0.0)
+    viscous_friction: tuple[float, ...] = param((), "viscous friction added to the torque check [N m s/rad] "
+                                                "(() = robot YAML default)", low=0.0)
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,7 @@ class PlannerNode(Node):
             self.planner = Planner(
                 self.model, self.p.timing_law, self._limits(), self.p.sample_period_s, self.p.minimize_time,
                 self.p.accel_fraction, self.p.check_effort, self.p.blend_time_s, self.p.start_tolerance,
-                self._per_joint(self.p.viscous_friction, "viscous_friction"))
+                self._friction())
             self.start: np.ndarray | None = (
                 np.asarray(self._per_joint(self.sp.position, "start.position", broadcast=False))
                 if self.sp.position else None)
@@ -199,6 +200,13 @@ class PlannerNode(Node):
         if len(values) != self.n:
             raise ValueError(f"{name}: expected {self.n} values (or one for all joints), got {len(values)}")
         return np.asarray(values, dtype=float)
+
+    def _friction(self) -> np.ndarray | None:
+        fv = self.p.viscous_friction
+        if not fv and not self.p.robot.endswith(".urdf"):
+            fv = load_robot_spec(self.p.robot).viscous_friction
+        arr = self._per_joint(tuple(fv), "viscous_friction")
+        return None if arr is None or not np.any(arr) else arr
 
     def _limits(self) -> Limits:
         m = self.model
