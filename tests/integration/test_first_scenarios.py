@@ -10,11 +10,17 @@ for the mass error an independent off-line integration of the same closed loop w
 from __future__ import annotations
 
 import math
+import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
+from rc2_bringup import bagio
+from rc2_bringup.procs import group_alive
 from rc2_control.model import RobotModel
+from tests.integration.conftest import ROOT, STARTED_RE, launch_env
 
 pytestmark = pytest.mark.integration
 
@@ -116,3 +122,24 @@ def test_mass_error_makes_the_arm_sink(run_scenario):
     assert js.velocity[-1, 0] < 0.0  # still moving down
     after = js.t > 0.1
     assert (np.diff(js.position[after, 0]) < 0).all()  # joint 1 goes down monotonically
+
+
+# `rc2 demo` must leave a readable bag and the three plots in DIR, and name them.
+DEMO_TIMEOUT_S = 180.0
+
+
+def test_demo_leaves_bag_and_plots(tmp_path):
+    out = tmp_path / "demo"
+    res = subprocess.run([sys.executable, "-m", "rc2_bringup.cli", "demo", "--out", str(out), "--duration", "1.0",
+                          "--set", f"sim.rate_hz={SWING_RATE_HZ}"], cwd=ROOT, env=launch_env(),
+                         capture_output=True, text=True, timeout=DEMO_TIMEOUT_S)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert not [p for _n, p in STARTED_RE.findall(res.stdout) if group_alive(int(p))]
+    for name in ("joint_positions.png", "energy.png", "joint_torques.png"):
+        png = out / name
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert f"rc2 demo: plot {png}" in res.stdout
+    assert f"rc2 demo: bag in {out / 'bag'}" in res.stdout
+    with bagio.open_bag(out / "bag") as bag:
+        js = bag.joint_states()
+    assert js.t[-1] >= 1.0 - 1e-9 and re.search(r"clean run: exit status 0", res.stdout)
