@@ -434,3 +434,32 @@ def test_torque_beyond_effort_limit_is_clamped(model, name) -> None:
     clamped, n = clamp(u.copy(), model.effort_limit)
     assert n >= 1
     assert np.abs(clamped).max() <= model.effort_limit.max()
+
+
+@pytest.mark.parametrize(("name", "tol"), [
+    # (118) damps qd, not the error rate: it lags a moving target by ~ Kd |ṗ_d| / Kp (~5 cm here)
+    ("cartesian_pd", 0.08),
+    # (119) with ṗ_d in the derivative term follows within a few mm
+    ("cartesian_pd_variant", 0.01),
+])
+def test_cartesian_pd_laws_follow_a_circle(model, name, tol) -> None:
+    """planar_2r_cartesian_pd with a circle: J^T PD laws (002 eqs. (118), (119)) follow a 0.2 m circle in 2 s."""
+    from rc2_control.trajectory import circle_reference
+
+    c = np.array([0.9, 0.0, 0.5])
+
+    def circle(t: float, ref: Reference) -> None:
+        if ref.x is None:
+            ref.x = np.zeros(3)
+        circle_reference(t, c, 0.2, 2.0, "xz", ref.x, ref.xd, ref.xdd)
+
+    law = make_law(name, model, LAWS[name].Gains(kp=(1000.0,), kd=(25.0,)))
+    T, Q, _, _ = simulate(model, law, circle, [-0.2, 1.6], [0.0, 0.0], 3.0)
+    r = Reference(2)
+    err = []
+    for t, q in zip(T, Q):
+        circle(t, r)
+        assert r.x is not None
+        err.append(np.linalg.norm(model.fk(q)[:3, 3] - r.x))
+    assert max(err[1000:]) < tol
+    assert err[0] > tol  # it started off the circle
