@@ -16,7 +16,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "launch": ("rc2_bringup.launch", "run a scenario: nodes as processes, lockstep, bag (rc2 launch FILE)"),
     "bag": ("rc2_bringup.bag_cli", "rosbag2 tools: record | info | plot | reindex"),
     "topic": ("rc2_bringup.topic_cli", "topic tools: list | info | echo | pub | hz"),
-    "node": ("rc2_bringup.graph_cli", "node tools: list"),
+    "node": ("rc2_bringup.graph_cli", "node tools: list | info"),
     "param": ("rc2_bringup.param_cli", "parameter tools: list | get | dump"),
     "bench": ("rc2_bringup.bench", "benchmarks: sim | lockstep | control | collision"),
     "demo": ("rc2_bringup.demo", "run the main demo and leave a bag and PNG plots"),
