@@ -35,5 +35,6 @@ nodes:
     required: true
   - module: collision_detector
     name: collision_detector
-    parameters: {gain: [100.0], thresholds: [1.0, 1.0], latch: false}
+    # the contact is known to be at the tip: identify F = pinv(J_tip^T) r whichever link is isolated
+    parameters: {gain: [100.0], thresholds: [1.0, 1.0], latch: false, contact_frames: [tip, tip]}
     required: true

@@ -20,6 +20,9 @@ NOISE_TOL = 1e-6  # [N m or N]
 # Residual vs the first-order filter of tau_ext = J^T F recomputed from the recorded states: same
 # equations, errors accumulate over ~1000 samples of 1e-9 model mismatch.
 TAU_EXT_TOL = 1e-3  # [N m]
+# Identified force vs the applied one after 100 ms of contact: the residual lags J^T F by its 10 ms
+# time constant while the arm moves along the trajectory (J changes by ~1 % in 10 ms).
+FORCE_REL_TOL = 0.03
 THRESHOLD = 1.0  # [N m] the scenarios' detection threshold
 GAIN = 100.0  # [1/s] the scenarios' residual gain
 DT = 1e-3  # [s] simulator period
@@ -125,6 +128,20 @@ def test_rp_collision_tip_normal(run_scenario) -> None:
     assert det_times and min(det_times) == pytest.approx(t_det, abs=1e-6)
     links = {v for v in diag_values(res.bag, "isolated_link") if v}
     assert links == {"link1"}  # detected, but isolated to link 1 (002 §20.3.3): r_2 is zero
+    # identification at the known contact point (the tip): F = pinv(J_tip^T) r, 20 N normal to link 2
+    k_of = {round(tk * 1e9): k for k, tk in enumerate(js.t)}
+    checked = 0
+    for _ns, w in res.bag.messages("/collision/wrench"):
+        tw = w.header.stamp.sec + 1e-9 * w.header.stamp.nanosec
+        if not (2.1 <= tw < 3.0) or round(tw * 1e9) not in k_of:
+            continue
+        assert w.header.frame_id == "link1"
+        k = k_of[round(tw * 1e9)]
+        F = model.fk(js.position[k - 1], "link2")[:3, :3] @ np.array([0.0, 0.0, 20.0])
+        F_hat = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+        assert np.linalg.norm(F_hat - F) < FORCE_REL_TOL * 20.0
+        checked += 1
+    assert checked > 10
 
 
 def test_planar_3r_collision_obstacle(run_scenario) -> None:
