@@ -7,7 +7,7 @@ description: >-
   tip outwards around it and the tip reaches the goal. Run the other way (swap start and goal) the
   field pushes towards the base, joint 2 reaches its 90 deg stop and the robot stops at the stop
   distance (001 Fig. 23). The robot is the ideal velocity-commanded one (command_mode velocity) at
-  1 kHz: near the obstacle, with joint 2 on its stop, the field drives joint 1 at about 3 rad/s, and
+  500 Hz: near the obstacle, with joint 2 on its stop, the field drives joint 1 at about 3 rad/s, and
   behind the PD velocity loop with its 100 N m torque limit the arm needs about 2 cm to brake, so it
   would stop 1.2 cm inside the obstacle instead of at the stop distance (measured with
   command_mode velocity_pd).
@@ -18,6 +18,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
+      rate_hz: 500.0
       command_mode: velocity
       initial_position: [-0.4183531388131754, 0.9036457874986787]
     required: true
