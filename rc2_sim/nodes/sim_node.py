@@ -247,6 +247,9 @@ class SimNode(Node):
         try:
             urdf = resolve_urdf(p.robot)
             spec = None if p.robot.endswith(".urdf") else load_robot_spec(p.robot)
+            if spec is not None and spec.base != "fixed":
+                raise ValueError(f"robot '{p.robot}' has a {spec.base} base: the simulator runs fixed-base robots only "
+                                 "(no ground contact, /cmd_vel or odometry yet)")
             mode = p.command_mode or (spec.command_mode if spec else "torque")
             viscous = p.viscous_friction or (spec.viscous_friction if spec else ())
             obs = []

@@ -354,7 +354,8 @@ def test_bad_parameters_refuse_to_start() -> None:
                              ({"fault.joint": "elbow", "fault.type": "total"}, "fault.joint"),
                              ({"fault.joint": "joint1", "fault.type": "partial", "fault.value": 2.0}, "efficiency"),
                              ({"obstacles": ["wall"], "obstacle.wall.shape": "cone"}, "shape"),
-                             ({"disturbance.link": "nowhere"}, "nowhere")):
+                             ({"disturbance.link": "nowhere"}, "nowhere"),
+                             ({"robot": "diffdrive"}, "fixed-base robots only")):
             with pytest.raises(ValueError, match=text):
                 SimNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
     finally:

@@ -15,6 +15,7 @@ import pytest
 
 from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING
 from rc2_control.robots import load_robot_spec
+from rc2_sim.bench import fixed_base_robots
 from rc2_sim.faults import ActuatorFault
 from rc2_sim.physics import VELOCITY_PD_KD_001, VELOCITY_PD_KP_001, ExternalWrench, Obstacle, Simulation
 
@@ -24,7 +25,7 @@ AGREEMENT_TOL = 1e-9
 DT = 1e-3
 GRAVITY = (0.0, 0.0, -9.81)
 
-FIXED_BASE_ROBOTS = ["planar_2r", "planar_3r", "rp_planar", "pendulum"]
+FIXED_BASE_ROBOTS = fixed_base_robots()
 
 
 def _pin_model(robot: str) -> tuple[pin.Model, pin.Data]:
@@ -33,40 +34,53 @@ def _pin_model(robot: str) -> tuple[pin.Model, pin.Data]:
     return model, model.createData()
 
 
-def _start(robot: str, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """A start state and a constant torque that keep every joint inside its limits for 1 s."""
-    if robot == "rp_planar":
-        q0 = np.array([0.3, 0.8])
-        model, data = _pin_model(robot)
-        tau = pin.computeGeneralizedGravity(model, data, q0) + np.array([0.5, 0.5])  # q2 stays in [0.8, 0.85]
-        return q0, tau
-    return np.array([0.3, -0.5, 0.2][:n]), np.array([1.0, -0.5, 0.2][:n])
+def _start(robot: str, sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+    """A start state near the middle of the joint ranges and a constant torque: the gravity torque
+    there plus M(q0) a0 for a small alternating acceleration a0, so that the motion is clear but stays
+    inside the joint limits for 1 s (checked by the test: pybullet enforces limits, ABA does not)."""
+    lo, hi = sim.lower_limit, sim.upper_limit
+    span = np.where(np.isfinite(hi - lo), hi - lo, 4.0)
+    centre = np.where(np.isfinite(lo + hi), 0.5 * (lo + hi), 0.0)
+    signs = np.array([(-1.0) ** i for i in range(sim.n)])
+    q0 = centre + 0.1 * span * signs
+    model, data = _pin_model(robot)
+    tau = pin.rnea(model, data, q0, np.zeros(sim.n), -0.01 * span * signs)
+    return q0, tau
 
 
 def _semi_implicit_euler(robot: str, q0: np.ndarray, qd0: np.ndarray, tau_fn, steps: int):
     model, data = _pin_model(robot)
     q, qd = q0.copy(), qd0.copy()
+    q_min, q_max = q.copy(), q.copy()
     for _ in range(steps):
         qd = qd + DT * pin.aba(model, data, q, qd, tau_fn(qd))
         q = q + DT * qd
-    return q, qd
+        q_min, q_max = np.minimum(q_min, q), np.maximum(q_max, q)
+    return q, qd, q_min, q_max
 
 
 @pytest.mark.parametrize("robot", FIXED_BASE_ROBOTS)
 def test_free_simulation_under_constant_torque_matches_pinocchio(robot: str) -> None:
+    """Issue 2, simulator agreement: 1 s under constant torque, pybullet == semi-implicit Euler of ABA."""
     spec = load_robot_spec(robot)
     with Simulation(spec.urdf_path, dt=DT) as sim:
-        q0, tau = _start(robot, sim.n)
+        q0, tau = _start(robot, sim)
+        assert np.all(np.abs(tau) < sim.effort_limit)  # precondition: no clamping
         sim.reset(q0, np.zeros(sim.n))
         for _ in range(1000):
             res = sim.step(tau)
         np.testing.assert_array_equal(res.effort, tau)  # below the limit: applied as commanded
-        q_ref, qd_ref = _semi_implicit_euler(robot, q0, np.zeros(sim.n), lambda _qd: tau, 1000)
+        q_ref, qd_ref, q_min, q_max = _semi_implicit_euler(robot, q0, np.zeros(sim.n), lambda _qd: tau, 1000)
+        assert np.all(q_min > sim.lower_limit) and np.all(q_max < sim.upper_limit)  # precondition: no limit hit
         assert np.max(np.abs(sim.q - q_ref)) < AGREEMENT_TOL
         assert np.max(np.abs(sim.qd - qd_ref)) < AGREEMENT_TOL
         assert math.isclose(sim.t, 1.0)
         # the motion is not trivial: the check would catch a missing gravity or inertia
         assert np.max(np.abs(sim.q - q0)) > 0.05
+
+
+def test_every_fixed_base_robot_is_covered() -> None:
+    assert {"planar_2r", "planar_3r", "rp_planar", "pendulum"} <= set(FIXED_BASE_ROBOTS)
 
 
 def test_viscous_and_coulomb_friction_are_explicit_torques() -> None:
@@ -82,7 +96,8 @@ def test_viscous_and_coulomb_friction_are_explicit_torques() -> None:
         for _ in range(1000):
             res = sim.step(np.zeros(2))
         np.testing.assert_array_equal(res.effort, np.zeros(2))  # friction is not in the applied effort
-        q_ref, qd_ref = _semi_implicit_euler("planar_2r", q0, qd0, lambda qd: -fv * qd - fs * np.tanh(qd / vs), 1000)
+        q_ref, qd_ref, _lo, _hi = _semi_implicit_euler("planar_2r", q0, qd0,
+                                                       lambda qd: -fv * qd - fs * np.tanh(qd / vs), 1000)
         assert np.max(np.abs(sim.q - q_ref)) < AGREEMENT_TOL
         assert np.max(np.abs(sim.qd - qd_ref)) < AGREEMENT_TOL
 
