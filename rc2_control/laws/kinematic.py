@@ -261,10 +261,14 @@ class KinematicJoint(_KinematicBase):
             p2 = self._joint2_origin()
             self.l1 = float(np.linalg.norm(p2))
             self.l2 = float(np.linalg.norm(kin.planar_pose(model, np.zeros(2))[:2] - p2))
+            r_goal = math.hypot(g.goal[0], g.goal[1])
+            if not abs(self.l1 - self.l2) <= r_goal <= self.l1 + self.l2:
+                raise ValueError(f"kinematic_joint: gains.goal {g.goal} is out of reach of the arm "
+                                 f"({abs(self.l1 - self.l2):.3g} <= r <= {self.l1 + self.l2:.3g} m)")
         self.q0 = np.zeros(self.n)
         self.x0 = np.zeros(2)
         self._sample_k = -1
-        self._q_ref_prev = np.zeros(self.n)
+        self.ik_failures = 0
         self._q_ref = np.zeros(self.n)
         self._qd_ref = np.zeros(self.n)
 
@@ -286,7 +290,11 @@ class KinematicJoint(_KinematicBase):
             return
         s, _ = cubic_timing(max(k, 0) * g.reference_dt, g.duration)
         x = self.x0 + s * (np.asarray(g.goal, dtype=float) - self.x0)
-        q_new = kin.ik_planar_2r(float(x[0]), float(x[1]), self.l1, self.l2, g.elbow)
+        try:
+            q_new = kin.ik_planar_2r(float(x[0]), float(x[1]), self.l1, self.l2, g.elbow)
+        except ValueError:  # this point of the line is out of reach: the reference waits at the last one
+            self.ik_failures += 1
+            q_new = self._q_ref.copy()
         q_new = self.q0 + kin.wrap_angle(q_new - self.q0)
         if self._sample_k < 0 or k <= 0:
             self._qd_ref = np.zeros(self.n)
@@ -315,7 +323,7 @@ class KinematicJoint(_KinematicBase):
         return self._stops(np.asarray(u, dtype=float), q, dt)
 
     def status(self) -> dict[str, float]:
-        return {"stop_hits": float(self.stop_hits)}
+        return {"stop_hits": float(self.stop_hits), "ik_failures": float(self.ik_failures)}
 
 
 # --- kinematic_cartesian --------------------------------------------------------------------------------------

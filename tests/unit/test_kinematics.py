@@ -275,3 +275,19 @@ def test_solve_ik_pinv_dls_transpose_converge_on_redundant_arm() -> None:
         assert np.linalg.norm(task(res.q) - target) < 1e-9
     with pytest.raises(ValueError, match="square"):
         kin.clik_velocity(np.ones((2, 3)), np.zeros(2), np.zeros(2), 1.0, "inverse")
+
+
+def test_scara_urdf_matches_dh_table_and_ik() -> None:
+    """config/robots/scara.urdf (a1 = a2 = 1 m, column 1 m, joint 3 starting 0.4 m lower) is the DH SCARA of
+    003 (S2.3) raised by 0.6 m: same wrist pose up to that offset, same geometric Jacobian, and the analytic
+    IK recovers the joints from the URDF's wrist pose."""
+    model = RobotModel.from_robot("scara")
+    table = kin.scara_dh(1.0, 1.0)
+    rng = np.random.default_rng(6)
+    for _ in range(10):
+        q = np.array([rng.uniform(-2.5, 2.5), rng.uniform(0.1, 2.5), rng.uniform(0.0, 0.4), rng.uniform(-3, 3)])
+        T = model.fk(q, "link4")
+        assert np.allclose(T, kin.trans_z(0.6) @ table.fk(q), atol=MODEL_TOL)
+        assert np.allclose(model.jacobian(q, "link4"), table.jacobian(q), atol=MODEL_TOL)
+        sol = kin.ik_scara(T[:3, 3] - [0.0, 0.0, 0.6], math.atan2(T[1, 0], T[0, 0]), 1.0, 1.0)
+        assert np.allclose(kin.wrap_angle(sol - q), 0.0, atol=1e-9)

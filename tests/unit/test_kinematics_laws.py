@@ -98,6 +98,15 @@ def test_task_line_ik_loses_the_path_at_a_joint_stop(arm2: RobotModel) -> None:
             assert err > 0.05 and law.stop_hits > 100
 
 
+def test_task_line_ik_waits_where_the_line_leaves_the_workspace(arm2: RobotModel) -> None:
+    """A line through the 2R's inner hole (r < |L1 − L2| = 0.4 m): the reference holds its last reachable
+    point instead of failing, and the command stays finite."""
+    g = LAWS["kinematic_joint"].Gains(path="task_line_ik", goal=(-0.5, 0.05), duration=1.0)
+    law = make_law("kinematic_joint", arm2, g)
+    _, us = run(law, kin.ik_planar_2r(0.5, 0.0, 1.0, 0.6), 1.2)
+    assert np.isfinite(us).all() and law.ik_failures > 0
+
+
 def test_cartesian_p_control_recovers_after_the_stop(arm2: RobotModel) -> None:
     """001 Task 4 on path B: the stop is hit, then the P term through J^-1 brings the tip to the goal."""
     goal = (0.6, 1.2)
@@ -217,6 +226,8 @@ def test_sns_law_bounds_and_time_scaling(arm3: RobotModel) -> None:
 def test_law_parameter_errors(arm2: RobotModel, arm3: RobotModel) -> None:
     with pytest.raises(ValueError, match="goal"):
         make_law("kinematic_joint", arm2, LAWS["kinematic_joint"].Gains(path="joint_cubic"))
+    with pytest.raises(ValueError, match="out of reach"):
+        make_law("kinematic_joint", arm2, LAWS["kinematic_joint"].Gains(path="task_line_ik", goal=(2.0, 0.0)))
     with pytest.raises(ValueError, match="q_min"):
         make_law("kinematic_cartesian", arm2, LAWS["kinematic_cartesian"].Gains(q_min=(0.0, 0.0)))
     with pytest.raises(ValueError, match="center"):
