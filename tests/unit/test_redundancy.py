@@ -213,8 +213,8 @@ def test_acceleration_resolution_and_null_space_damping() -> None:
     def self_motion_speed(kd: float) -> float:
         qq = q.copy()
         qd = rd.null_space_projector(tip_jacobian(qq)) @ np.array([1.0, -1.0, 1.0])
-        dt = 1e-3
-        for _ in range(1000):
+        dt = 2e-3
+        for _ in range(500):  # 1 s
             Jq = tip_jacobian(qq)
             a = rd.acceleration_resolution(Jq, ARM.jacobian_dot_qd(qq, qd)[:2], np.zeros(2),
                                            rd.null_space_damping(qd, kd))
