@@ -198,6 +198,7 @@ class SimNode(Node):
 
         self.throttle = rosutil.Throttle(2.0)
         self.diag = rosutil.Diagnostics(self, hardware_id=f"pybullet:{self.p.robot}")
+        self._diag_lock = threading.Lock()
         self.counts: dict[str, int] = {"lockstep_timeouts": 0, "rejected": 0, "clamped_steps": 0, "safe_steps": 0,
                                        "stale_commands": 0, "rejected_wrenches": 0}
         self.last_reject = ""
@@ -307,7 +308,7 @@ class SimNode(Node):
         if self.throttle("reject"):
             self.log.error(f"/joint_commands rejected ({self.counts['rejected']} so far): {what}; "
                                     "keeping the last valid command")
-        self.diag.set("warn", f"command rejected: {what}", t_s, rejected=self.counts["rejected"])
+        self._diag_set("warn", f"command rejected: {what}", t_s, rejected=self.counts["rejected"])
 
     def parse_command(self, msg: JointState) -> np.ndarray:
         """The command vector of a /joint_commands message, in joint order.
@@ -380,7 +381,7 @@ class SimNode(Node):
             self.counts["rejected_wrenches"] += 1
             if self.throttle("wrench"):
                 self.log.error(f"sim/external_wrench rejected: {exc}")
-            self.diag.set("warn", f"external wrench rejected: {exc}", self.sim.t,
+            self._diag_set("warn", f"external wrench rejected: {exc}", self.sim.t,
                           rejected_wrenches=self.counts["rejected_wrenches"])
             return
         with self._lock:
@@ -455,10 +456,16 @@ class SimNode(Node):
         if t_s < self._next_diag_t:
             return
         self._next_diag_t = t_s + 1.0
-        self.diag.update(t_s=f"{t_s:.6f}", steps=self.sim.k, mode=self.mode, **self.counts,
-                         last_reject=self.last_reject, faults=[f"{self.sim.joint_names[f.joint]}:{f.type}"
-                                                               for f in self.sim.faults if f.active(t_s)])
-        self.diag.publish(t_s)
+        with self._diag_lock:
+            self.diag.update(t_s=f"{t_s:.6f}", steps=self.sim.k, mode=self.mode, **self.counts,
+                             last_reject=self.last_reject, faults=[f"{self.sim.joint_names[f.joint]}:{f.type}"
+                                                                   for f in self.sim.faults if f.active(t_s)])
+            self.diag.publish(t_s)
+
+    def _diag_set(self, level: str, message: str, t_s: float, **values: Any) -> None:
+        """Thread-safe ``Diagnostics.set`` (callbacks run in the executor thread, the loop in the main one)."""
+        with self._diag_lock:
+            self.diag.set(level, message, t_s, **values)
 
     # --- the stepping loop (main thread) --------------------------------------------------------------
 
@@ -501,9 +508,10 @@ class SimNode(Node):
                             f"no /joint_commands for the state at t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s "
                             f"({self.counts['lockstep_timeouts']} timeouts so far): safe behaviour "
                             f"'{self.p.safe_behaviour}' for this step")
-                    self.diag.set("warn", "lockstep timeout: safe behaviour", t_s,
+                    self._diag_set("warn", "lockstep timeout: safe behaviour", t_s,
                                   lockstep_timeouts=self.counts["lockstep_timeouts"])
-                    self.diag.publish(t_s)  # at most once per lockstep_timeout_s of wall time
+                    with self._diag_lock:
+                        self.diag.publish(t_s)  # at most once per lockstep_timeout_s of wall time
                     return self._latest, self.p.safe_behaviour
         with self._lock:
             u = self._latest
@@ -512,7 +520,7 @@ class SimNode(Node):
             if self.throttle("command_timeout"):
                 self.log.warning(f"no valid command for {stale:.3f} s (> command_timeout_s "
                                           f"{self.p.command_timeout_s}): safe behaviour '{self.p.safe_behaviour}'")
-            self.diag.set("warn", f"command timeout: {self.p.safe_behaviour}", t_s)
+            self._diag_set("warn", f"command timeout: {self.p.safe_behaviour}", t_s)
             return u, self.p.safe_behaviour
         return u, None
 
@@ -567,7 +575,7 @@ class SimNode(Node):
                 safe_active = True
             elif safe_active:
                 safe_active = False
-                self.diag.set("ok", "commands flowing", t_s)
+                self._diag_set("ok", "commands flowing", t_s)
             with self._lock:
                 res = self.sim.step(u, safe)
             effort = res.effort
@@ -578,7 +586,7 @@ class SimNode(Node):
                         f"command beyond the URDF limits clamped at t = {t_s:.4f} s on "
                         f"{[nm for nm, c in zip(self.sim.joint_names, res.clamped) if c]} "
                         f"({self.counts['clamped_steps']} clamped steps so far)")
-                self.diag.set("warn", "command clamped to the URDF limits", t_s,
+                self._diag_set("warn", "command clamped to the URDF limits", t_s,
                               clamped_steps=self.counts["clamped_steps"])
             if not p.lockstep and p.real_time_factor > 0:
                 target = wall0 + (self.sim.t - t_wall_origin) / p.real_time_factor
