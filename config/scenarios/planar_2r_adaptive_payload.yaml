@@ -12,6 +12,7 @@ nodes:
     parameters:
       robot: planar_2r_payload
       rate_hz: 1000.0
+      lockstep_timeout_s: 10.0   # wall; a loaded machine must not turn into a different experiment
       initial_position: [0.0, 0.0]
       viscous_friction: [0.0, 0.0]
     required: true

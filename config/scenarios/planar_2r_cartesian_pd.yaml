@@ -11,6 +11,7 @@ nodes:
     name: sim
     parameters:
       rate_hz: 1000.0
+      lockstep_timeout_s: 10.0   # wall; a loaded machine must not turn into a different experiment
       initial_position: [0.3, 0.6]
       viscous_friction: [0.1, 0.1]
     required: true

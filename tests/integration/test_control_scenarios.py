@@ -8,6 +8,8 @@ command for one step, which sets the size of the tolerances below.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -26,6 +28,12 @@ def model() -> RobotModel:
 def _run(run_scenario, name, **kw):
     res = run_scenario(name, **kw)
     assert res.returncode == 0, res.stdout
+    # A lockstep timeout means the simulator applied its safe behaviour for a step: not the experiment.
+    # Only allowed before the controller's first answer (while it waits for a planner's trajectory).
+    timeouts = [float(x) for x in re.findall(r"no /joint_commands for the state at t = ([0-9.]+) s", res.stdout)]
+    if timeouts:
+        stamp = res.bag.messages("/joint_commands")[0][1].header.stamp
+        assert max(timeouts) < stamp.sec + 1e-9 * stamp.nanosec, res.stdout
     return res
 
 
