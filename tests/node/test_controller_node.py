@@ -362,3 +362,40 @@ def test_velocity_law_fills_the_velocity_field(harness) -> None:
     assert cmd is not None
     assert len(cmd.velocity) == 2 and len(cmd.effort) == 0
     assert np.isfinite(cmd.velocity).all()
+
+
+def test_believed_payload_enters_the_model(harness) -> None:
+    h = harness({"law": "gravity_compensation", "model.payload_mass": 0.5, "model.mass_scale": [1.0, 0.9]})
+    believed = RobotModel.from_robot("planar_2r").with_mass_scale([1.0, 0.9]).with_payload(0.5)
+    q = np.array([0.4, -0.2])
+    cmd = h.sim.answer(0.0, q, [0.0, 0.0])
+    assert cmd is not None
+    np.testing.assert_allclose(cmd.effort, believed.gravity(q), atol=G_TOL)
+
+
+def test_cartesian_trajectory_is_interpolated_from_the_current_tip(harness) -> None:
+    from geometry_msgs.msg import Transform
+    from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+
+    h = harness({"law": "cartesian_fl"})
+    model = RobotModel.from_robot("planar_2r")
+    q = np.array([0.3, 0.6])
+    assert h.sim.answer(0.0, q, [0.0, 0.0]) is not None
+    x0 = model.fk(q)[:3, 3]
+    pub = h.sim.create_publisher(MultiDOFJointTrajectory, "/cartesian_trajectory", rosutil.LATCHED_QOS)
+    msg = MultiDOFJointTrajectory()
+    msg.joint_names = ["tip"]
+    tr = Transform()
+    tr.translation.x, tr.translation.y, tr.translation.z = 0.9, 0.0, 0.8
+    pt = MultiDOFJointTrajectoryPoint(transforms=[tr])
+    pt.time_from_start.sec = 1
+    msg.points = [pt]
+    pub.publish(msg)
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
+    assert h.sim.answer(0.001, q, [0.0, 0.0]) is not None  # starts here, from the current tip position
+    assert h.sim.answer(0.501, q, [0.0, 0.0]) is not None
+    LINEAR_TOL = 1e-9  # positions only: linear interpolation, half-way at half time
+    np.testing.assert_allclose(h.ctrl.ref.x, (x0 + np.array([0.9, 0.0, 0.8])) / 2, atol=LINEAR_TOL)
+    assert h.sim.answer(2.0, q, [0.0, 0.0]) is not None
+    np.testing.assert_allclose(h.ctrl.ref.x, [0.9, 0.0, 0.8], atol=LINEAR_TOL)
+    np.testing.assert_allclose(h.ctrl.ref.xd, 0.0, atol=LINEAR_TOL)
