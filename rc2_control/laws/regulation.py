@@ -208,6 +208,8 @@ class IlcGravity(Law):
 
     Attributes:
         iteration: number of feed-forward updates so far.
+        alpha: estimated gravity-gradient bound α of the believed model (:func:`gravity_gradient_bound`).
+        theorem3: True when λ_min(Kp) > α and γ >= 2 (sufficient for convergence, 002 Th. 3).
     """
 
     Gains = IlcGains
@@ -216,6 +218,8 @@ class IlcGravity(Law):
         super().__init__(model, gains)
         self.kp = self.gain(self.gains.kp, "kp")
         self.kd = self.gain(self.gains.kd, "kd")
+        self.alpha = gravity_gradient_bound(model, samples=300)
+        self.theorem3 = bool(self.kp.min() > self.alpha and self.gains.gamma >= 2.0)
         self.iteration = 0
         self._rest_since: float | None = None
         self._u = np.zeros(self.n)
@@ -238,7 +242,8 @@ class IlcGravity(Law):
         return u
 
     def status(self) -> dict[str, float]:
-        return {"ilc_iteration": float(self.iteration)}
+        return {"ilc_iteration": float(self.iteration), "ilc_alpha": self.alpha,
+                "ilc_theorem3": float(self.theorem3)}
 
     def reset(self) -> None:
         super().reset()

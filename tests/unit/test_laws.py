@@ -249,6 +249,8 @@ def test_ilc_converges_with_theorem_3_gains(model) -> None:
     gains = IlcGains(kp=(kp,), kd=(10.0,), gamma=2.0, rest_velocity=1e-3, rest_time_s=0.05)
     assert min(gains.kp) > alpha and gains.gamma >= 2.0  # Th. 3 sufficient conditions
     law = make_law("ilc_gravity", model, gains)
+    assert law.theorem3
+    assert not make_law("ilc_gravity", model, IlcGains(kp=(0.5 * alpha,))).theorem3
     q_des = np.array([0.6, 0.4])
     _, Q, _, _ = simulate(model, law, setpoint(q_des), [0.0, 0.0], [0.0, 0.0], 10.0)
     assert law.iteration >= 3
