@@ -441,8 +441,22 @@ def param_groups(python_module: str, params: Mapping[str, Any]) -> tuple[list[tu
     out: list[tuple[str, type[Any]]] = []
     groups = getattr(mod, "PARAMETER_GROUPS", None)
     classes = getattr(mod, "all_param_classes", None)
-    if isinstance(groups, dict):
-        for prefix, cls in groups.items():
+    pairs: list[tuple[str, type[Any]]] | None = None
+    if callable(classes):  # law-dependent groups (the controller): preferred over PARAMETER_GROUPS
+        law = params.get("law")
+        try:
+            if law is None:  # law not set: the default law of the top-level parameter class
+                for obj in vars(mod).values():
+                    if isinstance(obj, type) and dataclasses.is_dataclass(obj) and "law" in _fields("", obj):
+                        law = _fields("", obj)["law"]
+                        break
+            pairs = list(classes(law)) if law is not None else None
+        except KeyError:
+            raise ScenarioError(f"unknown law {law!r}") from None
+    if pairs is None and isinstance(groups, dict):
+        pairs = list(groups.items())
+    if pairs is not None:
+        for prefix, cls in pairs:
             if "<name>" in prefix:
                 head, tail = prefix.split("<name>", 1)
                 names = {k[len(head):].split(".", 1)[0] for k in params if k.startswith(head) and "." in k[len(head):]}
@@ -450,19 +464,6 @@ def param_groups(python_module: str, params: Mapping[str, Any]) -> tuple[list[tu
             else:
                 out.append((prefix, cls))
         return out, True
-    if callable(classes):
-        law = params.get("law")
-        try:
-            pairs = classes(law) if law is not None else None
-        except KeyError:
-            raise ScenarioError(f"unknown law {law!r}") from None
-        if pairs is None:  # law not set: the default law of the top-level parameter class
-            for obj in vars(mod).values():
-                if isinstance(obj, type) and dataclasses.is_dataclass(obj) and "law" in _fields("", obj):
-                    pairs = classes(_fields("", obj)["law"])
-                    break
-        if pairs is not None:
-            return list(pairs), True
     for obj in vars(mod).values():
         if isinstance(obj, type) and dataclasses.is_dataclass(obj) and obj.__module__ == mod.__name__:
             out.append(("", obj))

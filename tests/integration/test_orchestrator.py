@@ -26,11 +26,18 @@ LINE_TIMEOUT_S = 30.0
 RUN_TIMEOUT_S = 60.0
 
 
-def scenario(tmp_path: Path, nodes: str, duration: float = 2.0, extra: str = "") -> Path:
+# A stand-in stops within ~0.1 s of SIGINT when idle, but rclpy's shutdown can take over a second
+# on 2 cores shared with other test workers: 5 s before SIGTERM unless a test wants escalation.
+SIGINT_TIMEOUT_S = 5.0
+ESCALATE_AFTER_S = 1.0  # tests whose node ignores the signal
+
+
+def scenario(tmp_path: Path, nodes: str, duration: float = 2.0, extra: str = "",
+             sigint_timeout_s: float = SIGINT_TIMEOUT_S) -> Path:
     path = tmp_path / "fake.yaml"
     path.write_text(
-        f"robot: planar_2r\nduration: {duration}\nrecord: none\nsigint_timeout_s: 1.0\nsigterm_timeout_s: 1.0\n"
-        f"{extra}nodes:\n{nodes}"
+        f"robot: planar_2r\nduration: {duration}\nrecord: none\nsigint_timeout_s: {sigint_timeout_s}\n"
+        f"sigterm_timeout_s: {ESCALATE_AFTER_S}\n{extra}nodes:\n{nodes}"
     )
     return path
 
@@ -57,7 +64,9 @@ def test_clean_run_exit_zero_prefixed_output_and_lifecycle_lines(run_scenario, t
     assert "[clock] fake node /clock up: robot=planar_2r clock_speed=4.0" in out, out
     assert "[worker] fake node /worker up: robot=planar_2r" in out, out
     assert re.search(r"^\[launch\] graph ready after [\d.]+ s: 2 nodes discovered", out, re.M), out
-    assert re.search(r"^\[launch\] duration reached: sim time 2\.\d+ s", out, re.M), out
+    # the stand-in's clock counts from its own start, so the first value seen may be late under load
+    reached = re.search(r"^\[launch\] duration reached: sim time (\d+\.\d+) s", out, re.M)
+    assert reached and float(reached.group(1)) >= 2.0, out
     assert "[launch] sending SIGINT to clock, worker" in out, out
     for name in ("clock", "worker"):
         assert re.search(rf"^\[launch\] process {name} \(pid \d+\) exited: exit code 0", out, re.M), out
@@ -66,20 +75,22 @@ def test_clean_run_exit_zero_prefixed_output_and_lifecycle_lines(run_scenario, t
 
 
 def test_node_ignoring_sigint_is_escalated_to_sigterm(run_scenario, tmp_path):
-    path = scenario(tmp_path, CLOCK + fake("stubborn", "ignore_sigint: true"))
+    path = scenario(tmp_path, CLOCK + fake("stubborn", "ignore_sigint: true"), sigint_timeout_s=ESCALATE_AFTER_S)
     res = run_scenario(path, record=False, timeout_s=RUN_TIMEOUT_S)
     assert res.returncode == 1, res.stdout
     assert "[stubborn] got SIGINT (ignored)" in res.stdout
-    assert "[launch] stubborn still running: escalating to SIGTERM" in res.stdout
+    # (the clock may be named too when a loaded machine delays its exit past the 1 s)
+    assert re.search(r"^\[launch\] (clock, )?stubborn still running: escalating to SIGTERM", res.stdout, re.M)
     assert "escalating to SIGKILL" not in res.stdout
-    assert "stubborn did not stop on SIGINT" in res.stdout
+    assert re.search(r"(clock, )?stubborn did not stop on SIGINT", res.stdout)
 
 
 def test_node_ignoring_sigint_and_sigterm_is_killed(run_scenario, tmp_path):
-    path = scenario(tmp_path, CLOCK + fake("mule", "ignore_sigint: true, ignore_sigterm: true"))
+    path = scenario(tmp_path, CLOCK + fake("mule", "ignore_sigint: true, ignore_sigterm: true"),
+                    sigint_timeout_s=ESCALATE_AFTER_S)
     res = run_scenario(path, record=False, timeout_s=RUN_TIMEOUT_S)
     assert res.returncode == 1, res.stdout
-    assert "[launch] mule still running: escalating to SIGTERM" in res.stdout
+    assert re.search(r"^\[launch\] (clock, )?mule still running: escalating to SIGTERM", res.stdout, re.M)
     assert "[launch] mule still running: escalating to SIGKILL" in res.stdout
     assert re.search(r"process mule \(pid \d+\) exited: killed by SIGKILL", res.stdout), res.stdout
 

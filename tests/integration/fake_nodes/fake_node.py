@@ -22,9 +22,13 @@ from rosgraph_msgs.msg import Clock
 
 def main(argv: list[str] | None = None) -> int:
     stop: list[int] = []
-    p: dict[str, object] = {"ignore_sigint": False, "ignore_sigterm": False}
+    early: list[int] = []  # signals received before the parameters (ignore_*) are known
+    p: dict[str, object] = {}
 
     def on_signal(signum: int, _frame: object) -> None:
+        if not p:
+            early.append(signum)
+            return
         print(f"got {signal.Signals(signum).name}" + (" (ignored)" if (
             signum == signal.SIGINT and p["ignore_sigint"]) or (signum == signal.SIGTERM and p["ignore_sigterm"])
             else ""), flush=True)
@@ -40,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
         ("robot", ""), ("publish_clock", False), ("clock_speed", 1.0), ("clock_period_s", 0.01),
         ("crash_after_s", -1.0), ("crash_code", 3), ("ignore_sigint", False), ("ignore_sigterm", False),
         ("stop_code", 0), ("grandchild", False), ("pid_file", ""))})
+    for signum in early:  # judged now that the ignore_* parameters are known
+        on_signal(signum, None)
     if stop:  # stopped while starting
         return int(p["stop_code"])
     if p["pid_file"]:
