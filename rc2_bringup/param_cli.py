@@ -46,9 +46,8 @@ def list_names(node: Any, target: str) -> list[str]:
 
 
 def get_values(node: Any, target: str, names: list[str]) -> list[Any]:
-    from rcl_interfaces.srv import GetParameters
-
     from rcl_interfaces.msg import ParameterValue
+    from rcl_interfaces.srv import GetParameters
 
     resp = _call(node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=names))
     if len(resp.values) == len(names) or len(names) == 1:
