@@ -100,9 +100,11 @@ def test_ilc_reaches_the_setpoint_with_theorem_3_gains(run_scenario, model) -> N
     ILC_TOL = 5e-4  # zero final error up to the rest-detection threshold (|qd| < 1e-3 rad/s)
     assert np.abs(js.position[-1] - q_des).max() < ILC_TOL
     assert np.abs(js.position[500] - q_des).max() > 10 * ILC_TOL  # the first iteration had an error
-    iters = [float(kv.value) for _, m in res.bag.messages("/diagnostics") for st in m.status
-             if st.name == "controller" for kv in st.values if kv.key == "ilc_iteration"]
+    diag = [{kv.key: kv.value for kv in st.values} for _, m in res.bag.messages("/diagnostics") for st in m.status
+            if st.name == "controller"]
+    iters = [float(d["ilc_iteration"]) for d in diag if "ilc_iteration" in d]
     assert iters and max(iters) >= 2
+    assert any(d.get("ilc_theorem3") == "1.0" for d in diag)  # the node itself found Th. 3 satisfied
 
 
 def test_computed_torque_error_follows_the_analytic_solution(run_scenario) -> None:
