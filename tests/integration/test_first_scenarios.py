@@ -71,6 +71,8 @@ def test_free_swing_settles_hanging_with_energy_non_increasing(run_scenario):
     n_expected = int(SWING_DURATION_S * SWING_RATE_HZ)
     assert len(js.t) >= n_expected, (len(js.t), n_expected)
     np.testing.assert_allclose(np.diff(js.t), 1.0 / SWING_RATE_HZ, atol=1e-9)  # lockstep: no step lost
+    # the sim waited for the recorder too (expected_subscribers = controller + recorder): step 0 is in the bag
+    assert js.t[0] == 0.0
     np.testing.assert_allclose(js.position[0], [0.0, 0.0], atol=1e-12)
     assert np.abs(js.effort).max() <= ZERO_EFFORT_TOL
 

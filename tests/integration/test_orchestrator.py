@@ -181,6 +181,8 @@ def test_sigkill_of_a_child_is_reported_and_run_is_unclean(launch, tmp_path):
     assert re.search(r"process victim \(pid \d+\) exited: killed by SIGKILL", h.stdout), h.stdout
     assert "duration reached" in h.stdout  # a non-required node's death does not end the run
     assert "node 'victim' exited with killed by SIGKILL" in h.stdout
+    # a run longer than 2 wall seconds prints sim-time progress
+    assert re.search(r"^\[launch\] sim time (no /clock yet|[\d.]+ / 4 s) \(wall [\d.]+ s\)$", h.stdout, re.M), h.stdout
 
 
 def test_parallel_runs_get_distinct_domain_ids(launch, tmp_path):
@@ -233,6 +235,18 @@ def test_invalid_scenario_fails_before_any_process(launch, tmp_path, what, text,
     assert h.wait(RUN_TIMEOUT_S) == 2, h.stdout
     assert f"rc2 launch: error: {path}: {message}" in h.stdout, h.stdout
     assert "started" not in h.stdout, h.stdout
+
+
+def test_existing_record_dir_fails_before_any_process(launch, tmp_path):
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "old.mcap").write_bytes(b"x")
+    path = tmp_path / "rec.yaml"
+    path.write_text("robot: planar_2r\nduration: 1.0\nrecord: all\nnodes:\n" + CLOCK)
+    h = launch(str(path), "--record", str(bag))
+    assert h.wait(RUN_TIMEOUT_S) == 2, h.stdout
+    assert f"rc2 launch: error: --record {bag}: already exists; choose a new directory" in h.stdout
+    assert "started" not in h.stdout and (bag / "old.mcap").read_bytes() == b"x"
 
 
 @pytest.mark.parametrize(("item", "message"), [
