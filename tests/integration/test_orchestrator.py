@@ -13,6 +13,7 @@ import signal
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rc2_bringup.procs import group_alive
@@ -259,3 +260,43 @@ def test_bad_set_fails_before_any_process(launch, tmp_path, item, message):
     h = launch(str(scenario(tmp_path, CLOCK)), "--no-record", "--set", item)
     assert h.wait(RUN_TIMEOUT_S) == 2, h.stdout
     assert message in h.stdout and "started" not in h.stdout, h.stdout
+
+
+# --- with the real nodes: the bag survives Ctrl-C and a killed required node -----------------------
+
+REAL_SCENARIO = "planar_2r_gravity_compensation"
+
+
+def _real_run(launch, tmp_path) -> tuple[LaunchHandle, Path]:
+    bag = tmp_path / "bag"
+    h = launch(REAL_SCENARIO, "--record", str(bag), "--duration", "1000", "--set", "sim.rate_hz=250.0")
+    h.wait_for(r"^\[launch\] graph ready", 2 * LINE_TIMEOUT_S)
+    return h, bag
+
+
+def _bag_states(bag: Path):
+    from rc2_bringup import bagio
+
+    with bagio.open_bag(bag) as b:
+        return b.joint_states()
+
+
+def test_ctrl_c_on_a_real_run_closes_the_bag(launch, tmp_path):
+    h, bag = _real_run(launch, tmp_path)
+    h.signal(signal.SIGINT)
+    assert h.wait(RUN_TIMEOUT_S) == 130, h.stdout
+    for name in ("sim", "controller", "recorder"):
+        assert re.search(rf"process {name} \(pid \d+\) exited: exit code 0", h.stdout), h.stdout
+    # the recorder is stopped last: the bag is closed (metadata written) and holds the run from step 0
+    js = _bag_states(bag)
+    assert len(js.t) > 0 and js.t[0] == 0.0
+    np.testing.assert_allclose(np.diff(js.t), 1.0 / 250.0, atol=1e-9)
+
+
+def test_killed_required_sim_ends_the_run_and_keeps_the_bag(launch, tmp_path):
+    h, bag = _real_run(launch, tmp_path)
+    os.kill(h.pids()["sim"][0], signal.SIGKILL)
+    assert h.wait(RUN_TIMEOUT_S) == 1, h.stdout
+    assert "required node 'sim' exited (killed by SIGKILL)" in h.stdout
+    assert re.search(r"process recorder \(pid \d+\) exited: exit code 0", h.stdout), h.stdout
+    assert len(_bag_states(bag).t) > 0
