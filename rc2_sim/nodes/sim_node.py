@@ -37,8 +37,11 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
+from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerGuardCondition
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import SetBool, Trigger
@@ -170,6 +173,19 @@ def _darr(values: Any) -> array.array[float]:
     return array.array("d", np.asarray(values, dtype=float).tobytes())
 
 
+class _LoopOnly(CallbackGroup):
+    """A callback group the executor never serves: the stepping loop takes these messages itself."""
+
+    def can_execute(self, entity: Any) -> bool:
+        return False
+
+    def beginning_execution(self, entity: Any) -> bool:
+        return False
+
+    def ending_execution(self, entity: Any) -> None:
+        pass
+
+
 class _Stopped(Exception):
     """The node is shutting down while the loop waits."""
 
@@ -206,7 +222,14 @@ class SimNode(Node):
         self.state_pub = self.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", rosutil.CLOCK_QOS)
         self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench", rosutil.STATE_QOS)
-        self.cmd_sub = self.create_subscription(JointState, "/joint_commands", self.on_command, rosutil.STATE_QOS)
+        # In lockstep the stepping loop takes /joint_commands itself (its own wait set, no executor
+        # hop and no thread hand-over per step); free-running, the executor thread delivers them.
+        self._direct = self.p.lockstep
+        self.cmd_sub = self.create_subscription(JointState, "/joint_commands", self.on_command, rosutil.STATE_QOS,
+                                                callback_group=_LoopOnly() if self._direct else None)
+        if self._direct:
+            self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self.context.handle)
+            self._signal_gc = SignalHandlerGuardCondition(context=self.context)  # type: ignore[no-untyped-call]
         self.create_subscription(WrenchStamped, "sim/external_wrench", self.on_wrench, 10)
         self.create_service(Trigger, "sim/reset", self.on_reset)
         self.create_service(SetBool, "sim/pause", self.on_pause)
@@ -296,9 +319,14 @@ class SimNode(Node):
         return sim
 
     def close(self) -> None:
-        """Release pybullet (called by run_node before the node is destroyed)."""
+        """Release pybullet and the loop's guard condition (run_node calls it before destroying the node)."""
         self._stop.set()
         self.sim.close()
+        if self._direct:
+            try:
+                self._signal_gc.destroy()  # type: ignore[no-untyped-call]
+            except Exception:  # already destroyed with the context
+                pass
 
     # --- callbacks (executor thread) ----------------------------------------------------------------
 
@@ -493,12 +521,35 @@ class SimNode(Node):
             time.sleep(0.005)
         return False
 
+    def _wait_answer(self, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` (wall) for the command answering the current state."""
+        if not self._direct:
+            return self._answered.wait(timeout_s)
+        sub, ws = self.cmd_sub, self._wait_set
+        end = time.monotonic() + timeout_s
+        while True:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is not None:
+                self.on_command(taken[0])
+                if self._answered.is_set():
+                    return True
+                continue
+            remaining = end - time.monotonic()
+            if remaining <= 0 or not self._running():
+                return self._answered.is_set()
+            ws.clear_entities()
+            with sub.handle, self._signal_gc.handle:
+                ws.add_subscription(sub.handle)
+                ws.add_guard_condition(self._signal_gc.handle)
+                ws.wait(round(remaining * 1e9))
+
     def _command_for_step(self) -> tuple[np.ndarray, str | None]:
         """The command to apply this step, and the safe behaviour replacing it (or None)."""
         t_s = self.sim.t
         if self.p.lockstep:
             deadline = time.monotonic() + self.p.lockstep_timeout_s
-            while not self._answered.wait(0.05):
+            while not self._wait_answer(0.05):
                 if not self._running():
                     raise _Stopped()
                 if time.monotonic() >= deadline:

@@ -101,8 +101,9 @@ def test_bad_configuration_is_one_error_line_and_status_2() -> None:
     assert "Traceback" not in out.stderr
 
 
-# Free-running at real time, another process must see /joint_states at the configured rate. Over a
-# 1 s window on a shared, loaded 2-core machine the pace can sag; 20 % is the bound. The rate is
+# Free-running at real time, another process must see /joint_states at the configured rate. The sim
+# catches up after a stall (it sleeps only when ahead of the wall clock), so over a 2 s window the
+# rate holds; 20 % covers delivery jitter at the window's ends on a shared, loaded 2-core machine. The rate is
 # 100 Hz so that the check is about pacing, not about this machine's spare CPU (the bench measures that).
 RATE_TOL = 0.2
 RATE_HZ = 100.0
@@ -116,7 +117,7 @@ def test_states_at_the_configured_rate_and_clean_exit_on_signal(listener: Listen
     try:
         assert wait_for(lambda: len(listener.stamps) > 10, START_S), "no /joint_states from the sim process"
         n0 = len(listener.stamps)
-        time.sleep(1.0)  # the measurement window itself (not a readiness wait)
+        time.sleep(2.0)  # the measurement window itself (not a readiness wait)
         window = listener.stamps[n0:]
         wall = window[-1][0] - window[0][0]
         rate = (len(window) - 1) / wall
