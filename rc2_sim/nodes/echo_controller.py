@@ -1,6 +1,7 @@
 """Minimal echo controller for ``rc2 bench sim``: answers every /joint_states with zero effort, same stamp.
 
-It is the cheapest possible lockstep partner, so that the bench measures the simulator node and the
+It is the cheapest lockstep partner rclpy allows (no executor: states are taken from its own wait set),
+so that the bench measures the simulator node and the
 DDS round trip, not a control law. When a state stamped at or after ``--until`` seconds arrives it
 prints one JSON line ``{"states": N, "steps": K, "wall_s": W, "steps_per_s": K / W}`` (measured
 between the first and the last state it answered) and exits.
@@ -16,7 +17,8 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -28,7 +30,8 @@ class EchoController(Node):
         super().__init__("echo_controller")
         self.until_ns = round(until_s * 1e9)
         self.pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
-        self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
+        # no executor: the loop in main() takes states from its own wait set (cheapest round trip)
+        self.sub = self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
         self.cmd = JointState()
         self.n = 0
         self.first: tuple[float, int] | None = None
@@ -70,20 +73,27 @@ def main(argv: list[str] | None = None) -> int:
     ns, ros_args = ap.parse_known_args(args)
     rclpy.init(args=["echo_controller", *ros_args])
     node = EchoController(ns.until)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
+    sub = node.sub
+    wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, node.context.handle)
     deadline = time.monotonic() + ns.timeout
     status = 0
     try:
-        while not node.done and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.1)
+        while not node.done and time.monotonic() < deadline and node.context.ok():
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is not None:
+                node.on_state(taken[0])
+                continue
+            wait_set.clear_entities()
+            with sub.handle:
+                wait_set.add_subscription(sub.handle)
+                wait_set.wait(100_000_000)  # 0.1 s, then check the deadline and the context
         status = 0 if node.done else 1
     except (KeyboardInterrupt, ExternalShutdownException):
         status = 1
     finally:
         sys.stdout.write(json.dumps(node.result()) + "\n")
         sys.stdout.flush()
-        executor.shutdown()
         node.destroy_node()  # type: ignore[no-untyped-call]
         rclpy.try_shutdown()  # type: ignore[attr-defined]
     return status
