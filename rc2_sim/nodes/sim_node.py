@@ -678,7 +678,10 @@ def spin(node: Node) -> None:
 
 def _help() -> str:
     lines = ["usage: rc2 sim [--robot NAME] [--ros-args -p NAME:=VALUE ...]", "",
-             "The pybullet simulator node 'sim' (see rc2_sim/nodes/sim_node.py). Parameters:"]
+             "The pybullet simulator node 'sim' (see rc2_sim/nodes/sim_node.py). In lockstep (the default) it",
+             "waits for a /joint_commands publisher and steps once per answered state; to watch a robot",
+             "without a controller, free-run it: rc2 sim --robot planar_2r --ros-args -p lockstep:=false", "",
+             "Parameters:"]
     for prefix, cls in PARAMETER_GROUPS.items():
         lines.append("")
         lines.append(f"  [{prefix.rstrip('.') or 'sim'}] {(cls.__doc__ or '').splitlines()[0]}")
