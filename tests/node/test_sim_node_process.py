@@ -6,6 +6,7 @@ ROS_DOMAIN_ID 3 or 4 (sim range 1-9, one per pytest-xdist worker), localhost dis
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import signal
 import subprocess
@@ -160,3 +161,15 @@ def test_clean_exit_while_waiting_in_lockstep() -> None:
         if proc.poll() is None:
             proc.kill()
             proc.wait(5.0)
+
+
+def test_bench_sim_prints_rates_and_a_json_line() -> None:
+    """``rc2 bench sim`` on one robot, briefly: the figures exist, are positive and the node ran every step."""
+    out = subprocess.run([*RC2, "bench", "sim", "--robots", "pendulum", "--steps", "200", "--sim-s", "0.2"],
+                         cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    (row,) = result["results"]
+    assert row["robot"] == "pendulum" and row["node_steps"] == 200  # 0.2 s at 1 kHz, state 0 to state 200
+    assert row["pybullet_steps_per_s"] > 0 and row["core_steps_per_s"] > 0 and row["node_steps_per_s"] > 0
+    assert row["node_over_core"] == pytest.approx(row["node_steps_per_s"] / row["core_steps_per_s"])
