@@ -178,23 +178,29 @@ def test_wrench_time_window() -> None:
         assert active == list(range(11, 21))  # steps starting at t = 0.011 ... 0.020 s
 
 
-def test_contact_with_obstacle_is_reported_on_the_touching_link() -> None:
-    """The rod of a hanging pendulum swings into a box: the contact force pushes it back (+x)."""
-    box = Obstacle("wall", "box", (0.9, 0.0, -1.0), size=(0.2, 0.5, 0.5))
+# At rest against the wall the joint torques balance: motor - g(q) + tau_ext = 0 with tau_ext the
+# contact moment about the joint axis (world -y). pybullet's contact solver converges to ~1e-7 N m here.
+STATIC_BALANCE_TOL = 1e-5
+
+
+@pytest.mark.parametrize(("position", "size"), [((0.9, 0.0, -1.0), (0.2, 0.5, 0.5)),
+                                                 ((0.5, 0.0, -1.9), (0.2, 0.5, 0.2))])
+def test_contact_with_obstacle_is_reported_on_the_touching_link(position, size) -> None:
+    """The rod of a hanging pendulum is pushed into a box: the reported contact wrench holds it still."""
+    box = Obstacle("wall", "box", position, size=size)
+    model, data = _pin_model("pendulum")
+    motor = 60.0
     with Simulation(load_robot_spec("pendulum").urdf_path, dt=DT, obstacles=[box]) as sim:
         sim.reset(np.array([0.0]), np.array([0.0]))
-        seen = []
-        for _ in range(1500):
-            res = sim.step(np.array([60.0]))  # pushes the rod towards +x into the wall
-            if res.wrench.link:
-                seen.append(res.wrench)
-        assert seen, "no contact reported"
-        w = seen[-1]
+        for _ in range(3000):
+            res = sim.step(np.array([motor]))  # pushes the rod towards +x into the wall
+        w = res.wrench
         assert w.link == "rod"
-        # at rest against the wall the contact force balances the motor: lever arm times force ~ 60 N m
-        assert w.force[0] < -1.0
-        # and the joint stopped at the wall
-        assert abs(sim.qd[0]) < 0.05
+        assert w.force[0] < -1.0  # the wall pushes back towards -x
+        assert abs(sim.qd[0]) < 1e-6  # at rest against the wall
+        g = pin.computeGeneralizedGravity(model, data, sim.q)[0]
+        tau_ext = -w.torque[1]  # moment about the joint (at the rod's origin) along the joint axis -y
+        assert abs(motor - g + tau_ext) < STATIC_BALANCE_TOL
 
 
 # --- command modes ----------------------------------------------------------------------------------
