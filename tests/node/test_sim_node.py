@@ -73,6 +73,7 @@ class Driver(Node):
         self.diags: list[DiagnosticArray] = []
         self.images: list[Image] = []
         self.infos: list[CameraInfo] = []
+        self.depths: list[Image] = []
         self.pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
         self.wrench_pub = self.create_publisher(WrenchStamped, "sim/external_wrench", 10)
         self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
@@ -82,6 +83,7 @@ class Driver(Node):
         self.create_subscription(DiagnosticArray, "/diagnostics", self.diags.append, 100)
         self.create_subscription(Image, "camera/image_raw", self.images.append, 10)
         self.create_subscription(CameraInfo, "camera/camera_info", self.infos.append, 10)
+        self.create_subscription(Image, "camera/depth/image_raw", self.depths.append, 10)
 
     def on_state(self, msg: JointState) -> None:
         k = len(self.states)
@@ -334,14 +336,21 @@ def test_bad_external_wrench_is_rejected(harness) -> None:
 
 def test_camera_publishes_rgb8_images_and_camera_info(harness) -> None:
     h = harness({"robot": "planar_2r", "camera.enabled": True, "camera.width": 64, "camera.height": 48,
-                 "camera.fx": 60.0, "camera.fy": 60.0, "camera.cx": 32.0, "camera.cy": 24.0, "camera.rate_hz": 100.0},
-                torque_policy(lambda k: [0.0, 0.0]))
+                 "camera.fx": 60.0, "camera.fy": 60.0, "camera.cx": 32.0, "camera.cy": 24.0, "camera.rate_hz": 100.0,
+                 "camera.depth": True}, torque_policy(lambda k: [0.0, 0.0]))
     h.states_until(25)
-    assert wait_for(lambda: len(h.driver.images) >= 2 and len(h.driver.infos) >= 2)
-    img, info = h.driver.images[0], h.driver.infos[0]
+    assert wait_for(lambda: len(h.driver.images) >= 2 and len(h.driver.infos) >= 2 and len(h.driver.depths) >= 1)
+    img, info, depth = h.driver.images[0], h.driver.infos[0], h.driver.depths[0]
     assert (img.width, img.height, img.encoding, img.step, len(img.data)) == (64, 48, "rgb8", 192, 64 * 48 * 3)
     assert list(info.k) == [60.0, 0.0, 32.0, 0.0, 60.0, 24.0, 0.0, 0.0, 1.0]
     assert rosutil.stamp_ns(h.driver.images[1].header.stamp) == 10_000_000  # 100 Hz of sim time
+    assert (depth.encoding, depth.step, len(depth.data)) == ("32FC1", 4 * 64, 4 * 64 * 48)
+    z = np.frombuffer(bytes(depth.data), dtype="<f4").reshape(48, 64)
+    # default camera 3 m in front of the x-z plane (y = -3): the nearest thing it sees is the base's
+    # cylinder (axis along y, length 0.08 m in planar_2r.urdf), front face at y = -0.04, i.e. 2.96 m
+    ARM_DEPTH_TOL_M = 5e-3  # depth-buffer resolution at 3 m (cf. tests/unit/test_sim_camera.py)
+    assert abs(float(z.min()) - 2.96) < ARM_DEPTH_TOL_M
+    assert float(z.max()) == pytest.approx(20.0, rel=1e-4)  # background at the far plane
 
 
 def test_bad_parameters_refuse_to_start() -> None:
