@@ -51,6 +51,7 @@ DOMAIN_POOL = (50, 100)  # inclusive; manual runs use lower ids
 RECORDER_MODULE = "rc2_bringup.recorder"
 PROGRESS_EVERY_WALL_S = 2.0
 POLL_S = 0.02
+GRAPH_GRACE_S = 20.0  # wall s: end at the duration even if some node was never discovered
 
 
 # --- ROS_DOMAIN_ID pool ---------------------------------------------------------------------------
@@ -326,9 +327,14 @@ class Launcher:
                 graph_ready, what = self._graph_ready(t_sim)
                 if graph_ready:
                     self.log(f"graph ready after {now - T_START:.2f} s: {what}")
-            if t_sim is not None and t_sim >= sc.duration - 1e-9:
+            # the run ends at the duration once the graph has been seen ready (a clock may outrun
+            # the discovery of the other nodes), or after GRAPH_GRACE_S without it
+            if t_sim is not None and t_sim >= sc.duration - 1e-9 and (
+                    graph_ready or now - t_run > GRAPH_GRACE_S):
+                if not graph_ready:
+                    self.log("warning: duration reached before every node was discovered")
                 first = self.monitor.first_clock
-                rtf = "" if first is None or now <= first[1] else (
+                rtf = "" if first is None or now <= first[1] or t_sim <= first[0] else (
                     f", {(t_sim - first[0]) / (now - first[1]):.3f}x real time since the first /clock")
                 self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall{rtf}")
                 return self._shutdown(0)
