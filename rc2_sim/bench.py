@@ -9,7 +9,9 @@ For each fixed-base robot, measured side by side in one run:
   (:mod:`rc2_sim.nodes.echo_controller`, zero torque answered with the state's stamp), steps per
   wall second as seen by the controller;
 
-and the ratios node/core and node/pybullet. The last line is one JSON object with every figure.
+and the ratios node/core and node/pybullet. The no-ROS figures are the best of ``--repeat`` runs
+(the machine is shared: the best run is the least disturbed one). The last line is one JSON object
+with every figure.
 This module only starts processes: it imports no ROS package itself.
 """
 
@@ -88,6 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="rc2 bench sim", description=__doc__.splitlines()[0] if __doc__ else "")
     ap.add_argument("--robots", nargs="*", default=None, help="robots (default: every fixed-base robot)")
     ap.add_argument("--steps", type=int, default=5000, help="steps for the no-ROS measurements")
+    ap.add_argument("--repeat", type=int, default=3, help="no-ROS measurements: best of this many runs")
     ap.add_argument("--sim-s", type=float, default=3.0, help="sim seconds of the lockstep node run (1 kHz)")
     args = ap.parse_args(argv)
     robots = args.robots or fixed_base_robots()
@@ -101,8 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.write(f"{'robot':12s} {'pybullet/s':>11s} {'core/s':>9s} {'node/s':>9s} "
                          f"{'node/core':>10s} {'node/pybullet':>14s}\n")
         for robot in robots:
-            raw = bench_pybullet(robot, args.steps)
-            core = bench_core(robot, args.steps)
+            raw = max(bench_pybullet(robot, args.steps) for _ in range(max(1, args.repeat)))
+            core = max(bench_core(robot, args.steps) for _ in range(max(1, args.repeat)))
             node = bench_node(robot, args.sim_s, domain)
             row = {"robot": robot, "pybullet_steps_per_s": raw, "core_steps_per_s": core,
                    "node_steps_per_s": node["steps_per_s"], "node_steps": node["steps"],
