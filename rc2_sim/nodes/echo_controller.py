@@ -1,9 +1,10 @@
 """Minimal echo controller for ``rc2 bench sim``: answers every /joint_states with zero effort, same stamp.
 
 It is the cheapest lockstep partner rclpy allows (no executor: states are taken from its own wait
-set), so that the bench measures the simulator node and the DDS round trip, not a control law. When a state stamped at or after ``--until`` seconds arrives it
-prints one JSON line ``{"states": N, "steps": K, "wall_s": W, "steps_per_s": K / W}`` (measured
-between the first and the last state it answered) and exits.
+set), so that the bench measures the simulator node and the DDS round trip, not a control law.
+When a state stamped at or after ``--until`` seconds arrives it prints one JSON line
+``{"states": N, "steps": K, "wall_s": W, "steps_per_s": K / W}`` (measured between the first and
+the last state it answered) and exits.
 
 Usage: ``python -m rc2_sim.nodes.echo_controller --until 3.0 [--ros-args ...]``.
 """
