@@ -511,6 +511,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sc = apply_overrides(load_scenario(args.scenario), args.sets, args.duration)
         bag_dir: Path | None = None
+        if args.record and sc.record is None:
+            sink.line(PREFIX, f"note: {sc.path} records nothing (record: none): --record {args.record} ignored")
         if not args.no_record and sc.record is not None:
             bag_dir = Path(args.record) if args.record else default_record_dir(sc)
             bag_dir = bag_dir.absolute()
