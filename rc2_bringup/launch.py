@@ -521,6 +521,11 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         sys.stderr.write(f"rc2 launch: error: {exc}\n")
         return 2
+    domain = os.environ.get("ROS_DOMAIN_ID", "")
+    if domain and not (domain.isdigit() and 0 <= int(domain) <= 232):
+        shutil.rmtree(launcher.tmpdir, ignore_errors=True)
+        sys.stderr.write(f"rc2 launch: error: ROS_DOMAIN_ID={domain!r} is not an integer in [0, 232]\n")
+        return 2
     try:
         launcher.prepare()
     except ScenarioError as exc:
