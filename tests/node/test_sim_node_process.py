@@ -173,3 +173,27 @@ def test_bench_sim_prints_rates_and_a_json_line() -> None:
     assert row["robot"] == "pendulum" and row["node_steps"] == 200  # 0.2 s at 1 kHz, state 0 to state 200
     assert row["pybullet_steps_per_s"] > 0 and row["core_steps_per_s"] > 0 and row["node_steps_per_s"] > 0
     assert row["node_over_core"] == pytest.approx(row["node_steps_per_s"] / row["core_steps_per_s"])
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_clean_exit_while_stepping_in_lockstep(listener: Listener, sig: signal.Signals) -> None:
+    """Signal while the loop waits on its own wait set for the echo controller's answers."""
+    proc = start_sim("--robot", "planar_2r", "--ros-args", "-p", "expected_subscribers:=2")
+    echo = subprocess.Popen([sys.executable, "-m", "rc2_sim.nodes.echo_controller", "--until", "1e6",
+                             "--timeout", "60"], cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        assert wait_for(lambda: len(listener.stamps) > 50, START_S), "lockstep did not start"
+        t_sig = time.monotonic()
+        proc.send_signal(sig)
+        rc = proc.wait(timeout=10.0)
+        elapsed = time.monotonic() - t_sig
+        out = proc.stdout.read() if proc.stdout else ""
+        assert rc == 0, out
+        assert elapsed < EXIT_S, f"exit took {elapsed:.2f} s"
+        assert "Traceback" not in out, out
+    finally:
+        for p in (proc, echo):
+            if p.poll() is None:
+                p.kill()
+                p.wait(5.0)
