@@ -21,7 +21,7 @@ os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ["ROS_DOMAIN_ID"] = str(1 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0) % 2)
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
@@ -226,7 +226,10 @@ def test_bad_command_is_rejected_and_last_valid_kept(harness, case: str, make_ba
     np.testing.assert_array_equal(eff[11], [0.5, 0.5])  # a valid command is taken again at once
     assert h.sim.counts["rejected"] == 5
     assert reason in h.sim.last_reject
-    if case == "nan":  # /diagnostics says so (republished once per second of sim time: checked once)
+    # /diagnostics says so at once (the status message changes to name the rejection) ...
+    assert wait_for(lambda: any(reason in st.message and st.level == DiagnosticStatus.WARN
+                                for arr in h.driver.diags for st in arr.status if st.name == "sim"))
+    if case == "nan":  # ... and its counters (republished once per second of sim time: checked once)
         assert wait_for(lambda: h.driver.diag_values().get("rejected") == "5")
         assert reason in h.driver.diag_values().get("last_reject", "")
 
