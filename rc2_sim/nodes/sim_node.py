@@ -104,7 +104,8 @@ class SimParams:
 class VelocityPdParams:
     """Inner velocity loop of ``command_mode: velocity_pd`` (``velocity_pd.*``), 001 eqs. (18)-(23)."""
 
-    kp: tuple[float, ...] = param((), "Kp per joint [N m s/rad] (() = (200, 30, 30...), stable at 1 kHz)", low=0.0)
+    kp: tuple[float, ...] = param((), "Kp per joint [N m s/rad] (() = (200, 30, 30...): stable at 1 kHz for the "
+                                  "planar arms; tune for others)", low=0.0)
     kd: tuple[float, ...] = param((), "Kd per joint [N m s^2/rad] (() = 0)", low=0.0)
 
 
