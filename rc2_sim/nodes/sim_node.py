@@ -246,7 +246,6 @@ class SimNode(Node):
         self._lock = threading.Lock()
         self._answered = threading.Event()
         self._expected_ns = -1
-        self._answer: np.ndarray | None = None  # the valid command answering the expected stamp
         self._latest: np.ndarray = np.zeros(n)  # last valid command
         self._latest_t = 0.0  # sim time at which the last valid command arrived
         self._have_command = False
@@ -390,7 +389,6 @@ class SimNode(Node):
                 self._latest_t = t_s
                 self._have_command = True
             if self.p.lockstep:
-                self._answer = u
                 self._answered.set()
 
     def on_wrench(self, msg: WrenchStamped) -> None:
@@ -604,7 +602,6 @@ class SimNode(Node):
                 self._reset_requested = False
             with self._lock:
                 self._answered.clear()
-                self._answer = None
                 self._expected_ns = rosutil.stamp_ns(rosutil.s_to_stamp(t_s))
             self.publish_state(effort)
             if res is not None:
