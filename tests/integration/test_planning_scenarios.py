@@ -60,7 +60,7 @@ def _plan(bag):  # type: ignore[no-untyped-def]
 def test_planar_2r_quintic_tracking(run_scenario) -> None:  # type: ignore[no-untyped-def]
     res = run_scenario("planar_2r_quintic_tracking")
     assert res.returncode == 0, res.stdout
-    msg, t, q, qd = _plan(res.bag)
+    _msg, t, q, qd = _plan(res.bag)
     law = Quintic([0.0, 0.0], [1.0, -0.5], 2.0)
     assert t[-1] == pytest.approx(2.0, abs=PLAN_EXACT)
     np.testing.assert_allclose(q, law.evaluate(t)[0], atol=PLAN_EXACT)
@@ -101,7 +101,9 @@ def test_pendulum_min_time_swing_up(run_scenario) -> None:  # type: ignore[no-un
     assert abs(js.position[-1, 0] - math.pi) <= END_TOL_RAD, js.position[-1]
     assert abs(js.velocity[-1, 0]) <= END_VEL_TOL, js.velocity[-1]
     err = np.abs(js.position[:, 0] - law.evaluate(js.t)[0][:, 0])
-    assert err.max() <= PENDULUM_TRACK_TOL_RAD, f"max |q - q_plan| = {err.max():.3g} rad at t = {js.t[err.argmax()]:.3f}"
+    assert err.max() <= PENDULUM_TRACK_TOL_RAD, (
+        f"max |q - q_plan| = {err.max():.3g} rad at t = {js.t[err.argmax()]:.3f}"
+    )
     cmd = res.bag.joint_states("/joint_commands")
     peak_cmd = float(np.abs(cmd.effort).max())
     assert peak_cmd <= TAU_MAX + CLAMP_EXACT
