@@ -12,7 +12,7 @@ import sys
 
 # name -> (module, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "sim": ("rc2_sim.nodes.sim_node", "run the pybullet simulator node (rc2 sim --robot NAME)"),
+    "sim": ("rc2_sim.nodes.sim_cli", "run the pybullet simulator node (rc2 sim --robot NAME)"),
     "launch": ("rc2_bringup.launch", "run a scenario: nodes as processes, lockstep, bag (rc2 launch FILE)"),
     "bag": ("rc2_bringup.bag_cli", "rosbag2 tools: record | info | plot | reindex"),
     "topic": ("rc2_bringup.topic_cli", "topic tools: list | info | echo | pub | hz"),

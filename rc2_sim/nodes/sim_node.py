@@ -81,6 +81,9 @@ class SimParams:
     lockstep_timeout_s: float = param(1.0, "wall time to wait for a lockstep command before the safe behaviour [s]",
                                       low=1e-3, high=3600.0)
     expected_subscribers: int = param(1, "/joint_states subscribers to match before step 0", low=0, high=1000)
+    lockstep_peers: tuple[str, ...] = param((), "further lockstep participants: topics (sensor_msgs/JointState) on "
+                                            "which an answer stamped with each state's stamp must also arrive "
+                                            "before stepping, e.g. /collision/residual")
     real_time_factor: float = param(1.0, "free-running pace: sim s per wall s (0 = as fast as possible)",
                                     low=0.0, high=1e6)
     safe_behaviour: str = param("hold", "on command timeout: hold | zero_torque | brake", choices=SAFE_BEHAVIOURS)
@@ -231,6 +234,14 @@ class SimNode(Node):
         if self._direct:
             self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self.context.handle)
             self._signal_gc = SignalHandlerGuardCondition(context=self.context)  # type: ignore[no-untyped-call]
+        # further lockstep participants (e.g. the collision detector): latest answered stamp per topic
+        self._peer_cond = threading.Condition()
+        self._peer_ns: dict[str, int] = {}
+        self._peer_subs = []
+        for topic in self.p.lockstep_peers if self.p.lockstep else ():
+            self._peer_ns[topic] = -1
+            self._peer_subs.append(self.create_subscription(
+                JointState, topic, lambda msg, topic=topic: self.on_peer(topic, msg), rosutil.STATE_QOS))
         self.create_subscription(WrenchStamped, "sim/external_wrench", self.on_wrench, 10)
         self.create_service(Trigger, "sim/reset", self.on_reset)
         self.create_service(SetBool, "sim/pause", self.on_pause)
@@ -357,10 +368,10 @@ class SimNode(Node):
                 raise ValueError(f"unknown joint names {unknown} (joints: {self.sim.joint_names})")
             if len(set(names)) != len(names):
                 raise ValueError(f"duplicate joint names {names}")
-            if len(names) != self.n:
-                missing = [nm for nm in self.sim.joint_names if nm not in names]
-                raise ValueError(f"wrong length: {len(names)} joints given, missing {missing}")
-            u = np.empty(self.n)
+            # A subset of the joints may be named (as `rc2 topic pub /joint_commands ... "{name: [joint1],
+            # effort: [1.0]}"`): the joints it does not name keep their last valid command.
+            with self._lock:
+                u = self._latest.copy()
             for nm, v in zip(names, values):
                 u[self.joint_index[nm]] = v
         else:
@@ -390,6 +401,14 @@ class SimNode(Node):
                 self._have_command = True
             if self.p.lockstep:
                 self._answered.set()
+
+    def on_peer(self, topic: str, msg: JointState) -> None:
+        with self._peer_cond:
+            self._peer_ns[topic] = max(self._peer_ns[topic], rosutil.stamp_ns(msg.header.stamp))
+            self._peer_cond.notify_all()
+
+    def _peers_answered(self) -> bool:
+        return all(ns >= self._expected_ns for ns in self._peer_ns.values())
 
     def on_wrench(self, msg: WrenchStamped) -> None:
         f, m = msg.wrench.force, msg.wrench.torque
@@ -507,7 +526,8 @@ class SimNode(Node):
         while self._running():
             subs = self.state_pub.get_subscription_count()
             pubs = self.cmd_sub.get_publisher_count()
-            if subs >= self.p.expected_subscribers and (not need_pub or pubs >= 1):
+            peers_missing = [s.topic_name for s in self._peer_subs if s.get_publisher_count() < 1]
+            if subs >= self.p.expected_subscribers and (not need_pub or pubs >= 1) and not peers_missing:
                 self.log.info(f"graph ready ({subs} /joint_states subscribers, {pubs} command "
                                        f"publishers) after {time.monotonic() - t0:.2f} s")
                 return True
@@ -516,7 +536,8 @@ class SimNode(Node):
                 self.log.info(
                     f"waiting for {self.p.expected_subscribers} /joint_states subscribers (have {subs})"
                     + (f" and a /joint_commands publisher (have {pubs}); set lockstep:=false to free-run"
-                       if need_pub else ""))
+                       if need_pub else "")
+                    + (f"; lockstep peers without a publisher: {peers_missing}" if peers_missing else ""))
             time.sleep(0.005)
         return False
 
@@ -543,14 +564,36 @@ class SimNode(Node):
                 ws.add_guard_condition(self._signal_gc.handle)
                 ws.wait(round(remaining * 1e9))
 
+    def _wait_peers(self, deadline: float) -> bool:
+        """Wait (wall deadline) until every lockstep peer has answered the current state."""
+        with self._peer_cond:
+            while not self._peers_answered():
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return False
+                if not self._running():
+                    raise _Stopped()
+                self._peer_cond.wait(min(remaining, 0.05))
+        return True
+
     def _command_for_step(self) -> tuple[np.ndarray, str | None]:
         """The command to apply this step, and the safe behaviour replacing it (or None)."""
         t_s = self.sim.t
         if self.p.lockstep:
+            # Start-up handshake: until the first answer arrives (a controller may wait for its
+            # trajectory before answering state 0) there is no timeout, only a progress line.
+            started = self._have_command
             deadline = time.monotonic() + self.p.lockstep_timeout_s
+            next_log = time.monotonic() + 5.0
             while not self._wait_answer(0.05):
                 if not self._running():
                     raise _Stopped()
+                if not started and not self._have_command:
+                    if time.monotonic() >= next_log:
+                        next_log += 10.0
+                        self.log.info(f"waiting for the first /joint_commands answering t = {t_s:.4f} s")
+                    deadline = time.monotonic() + self.p.lockstep_timeout_s
+                    continue
                 if time.monotonic() >= deadline:
                     self.counts["lockstep_timeouts"] += 1
                     if self.throttle("lockstep"):
@@ -563,6 +606,14 @@ class SimNode(Node):
                     with self._diag_lock:
                         self.diag.publish(t_s)  # at most once per lockstep_timeout_s of wall time
                     return self._latest, self.p.safe_behaviour
+            if self._peer_ns and not self._wait_peers(deadline):
+                self.counts["lockstep_timeouts"] += 1
+                late = [tp for tp, ns in self._peer_ns.items() if ns < self._expected_ns]
+                if self.throttle("lockstep_peer"):
+                    self.log.warning(f"lockstep peers {late} did not answer t = {t_s:.4f} s within "
+                                     f"{self.p.lockstep_timeout_s} s: stepping on without them")
+                self._diag_set("warn", f"lockstep peer timeout: {late}", t_s,
+                              lockstep_timeouts=self.counts["lockstep_timeouts"])
         with self._lock:
             u = self._latest
             stale = t_s - self._latest_t if self._have_command else t_s
@@ -675,10 +726,11 @@ def spin(node: Node) -> None:
 
 
 def _help() -> str:
-    lines = ["usage: rc2 sim [--robot NAME] [--ros-args -p NAME:=VALUE ...]", "",
-             "The pybullet simulator node 'sim' (see rc2_sim/nodes/sim_node.py). In lockstep (the default) it",
-             "waits for a /joint_commands publisher and steps once per answered state; to watch a robot",
-             "without a controller, free-run it: rc2 sim --robot planar_2r --ros-args -p lockstep:=false", "",
+    lines = ["usage: rc2 sim [--robot NAME] [--lockstep] [--ros-args -p NAME:=VALUE ...]", "",
+             "The pybullet simulator node 'sim' (see rc2_sim/nodes/sim_node.py). 'rc2 sim' free-runs at real",
+             "time (real_time_factor) so that /joint_states flows without a controller; --lockstep (the node's",
+             "own default, used by scenarios and 'python -m rc2_sim.nodes.sim_node') waits for a /joint_commands",
+             "publisher and steps once per answered state.", "",
              "Parameters:"]
     for prefix, cls in PARAMETER_GROUPS.items():
         lines.append("")
@@ -689,8 +741,13 @@ def _help() -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``rc2 sim [--robot NAME] [--ros-args ...]`` and ``python -m rc2_sim.nodes.sim_node``."""
+def main(argv: list[str] | None = None, *, interactive: bool = False) -> int:
+    """``python -m rc2_sim.nodes.sim_node [--robot NAME] [--ros-args ...]`` (lockstep by default).
+
+    ``interactive`` is the ``rc2 sim`` command: free-running at real time unless ``--lockstep`` is
+    given (or ``lockstep`` is set in the ROS arguments), so that a user sees ``/joint_states`` at the
+    configured rate without a controller.
+    """
     args = list(sys.argv[1:] if argv is None else argv)
     ros_args_at = args.index("--ros-args") if "--ros-args" in args else len(args)
     head, tail = args[:ros_args_at], args[ros_args_at:]
@@ -707,9 +764,15 @@ def main(argv: list[str] | None = None) -> int:
         elif a.startswith("--robot="):
             extra += ["-p", f"robot:={a.split('=', 1)[1]}"]
             i += 1
+        elif a == "--lockstep":
+            extra += ["-p", "lockstep:=true"]
+            i += 1
         else:
             sys.stderr.write(f"rc2 sim: unknown argument {a!r} (try --help)\n")
             return 2
+    if interactive and not any(x.startswith("lockstep:=") for x in extra + tail) and not any(
+            x.startswith("--params-file") for x in tail):
+        extra += ["-p", "lockstep:=false"]
     if extra:
         tail = (tail or ["--ros-args"]) + extra
     return rosutil.run_node(SimNode, ["rc2_sim", *tail], spin=spin)

@@ -186,6 +186,30 @@ def test_lockstep_states_follow_forward_dynamics(harness) -> None:
     assert np.max(np.abs(q[-1] - q[0])) > 0.05  # it moved
 
 
+# A peer that stops answering must hold the sim back: over this window (wall) no further state may come.
+PEER_STALL_WINDOW_S = 0.3
+
+
+def test_lockstep_peers_hold_each_step_until_they_answer(harness) -> None:
+    """With ``lockstep_peers`` the sim steps only once the command AND every peer answered the state."""
+    holder: dict[str, Any] = {"pub": None, "answer_until": 3}
+
+    def policy(k: int, s: JointState) -> JointState:
+        if holder["pub"] is not None and k <= holder["answer_until"]:
+            holder["pub"].publish(command(s.header.stamp, [0.0, 0.0]))
+        return command(s.header.stamp, [0.0, 0.0])
+
+    h = harness({"robot": "planar_2r", "lockstep_peers": ["/peer"], "lockstep_timeout_s": 60.0}, policy)
+    holder["pub"] = h.driver.create_publisher(JointState, "/peer", rosutil.STATE_QOS)
+    h.states_until(5)  # states 0..4: state 4 follows the peer's answer to state 3
+    time.sleep(PEER_STALL_WINDOW_S)  # the window in which nothing may happen (not a readiness wait)
+    assert len(h.driver.states) == 5, "the sim stepped past a state its peer had not answered"
+    holder["answer_until"] = 10**9
+    holder["pub"].publish(command(h.driver.states[4].header.stamp, [0.0, 0.0]))  # answer the pending state
+    h.states_until(20)
+    assert h.sim.counts["lockstep_timeouts"] == 0
+
+
 def test_clock_is_published_every_clock_every_steps(harness) -> None:
     h = harness({"robot": "pendulum", "clock_every": 10}, lambda k, s: command(s.header.stamp, [0.0], ["joint1"]))
     h.states_until(105)
@@ -201,7 +225,7 @@ BAD_COMMANDS: list[tuple[str, Callable[[Any], JointState], str]] = [
     ("nan", lambda st: command(st, [float("nan"), 1.0]), "non-finite"),
     ("inf", lambda st: command(st, [float("inf"), 1.0]), "non-finite"),
     ("wrong_length", lambda st: command(st, [1.0, 2.0, 3.0], ["joint1", "joint2", "joint3"]), "unknown joint"),
-    ("too_short", lambda st: command(st, [1.0], ["joint1"]), "wrong length"),
+    ("names_values_mismatch", lambda st: command(st, [1.0], ["joint1", "joint2"]), "names but"),
     ("unnamed_short", lambda st: command(st, [1.0], []), "wrong length"),
     ("unknown_name", lambda st: command(st, [1.0, 2.0], ["joint1", "elbow"]), "unknown joint"),
     ("empty", lambda st: command(st, [], []), "empty"),
@@ -232,6 +256,21 @@ def test_bad_command_is_rejected_and_last_valid_kept(harness, case: str, make_ba
     if case == "nan":  # ... and its counters (republished once per second of sim time: checked once)
         assert wait_for(lambda: h.driver.diag_values().get("rejected") == "5")
         assert reason in h.driver.diag_values().get("last_reject", "")
+
+
+def test_a_subset_of_named_joints_updates_only_those(harness) -> None:
+    """`rc2 topic pub /joint_commands ... "{name: [joint1], effort: [1.0]}"`: unnamed joints keep their command."""
+
+    def policy(k: int, s: JointState) -> JointState:
+        if k < 3:
+            return command(s.header.stamp, [2.0, -1.0])
+        return command(s.header.stamp, [5.0], ["joint2"])
+
+    h = harness({"robot": "planar_2r"}, policy)
+    _t, _q, _qd, eff = arrays(h.states_until(6))
+    np.testing.assert_array_equal(eff[3], [2.0, -1.0])
+    np.testing.assert_array_equal(eff[5], [2.0, 5.0])
+    assert h.sim.counts["rejected"] == 0
 
 
 def test_permuted_names_are_reordered(harness) -> None:

@@ -113,8 +113,8 @@ RATE_HZ = 100.0
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_states_at_the_configured_rate_and_clean_exit_on_signal(listener: Listener, sig: signal.Signals) -> None:
     rate_hz = RATE_HZ
-    proc = start_sim("--robot", "planar_2r", "--ros-args", "-p", "lockstep:=false", "-p", f"rate_hz:={rate_hz}",
-                     "-p", "command_timeout_s:=0.0")
+    # `rc2 sim` free-runs by default (no controller needed), as a user starts it by hand
+    proc = start_sim("--robot", "planar_2r", "--ros-args", "-p", f"rate_hz:={rate_hz}", "-p", "command_timeout_s:=0.0")
     try:
         assert wait_for(lambda: len(listener.stamps) > 10, START_S), "no /joint_states from the sim process"
         n0 = len(listener.stamps)
@@ -141,7 +141,7 @@ def test_states_at_the_configured_rate_and_clean_exit_on_signal(listener: Listen
 
 def test_clean_exit_while_waiting_in_lockstep() -> None:
     """SIGTERM while the sim waits for its graph (no controller) also exits at once with status 0."""
-    proc = start_sim("--robot", "pendulum")
+    proc = start_sim("--robot", "pendulum", "--lockstep")
     try:
         deadline = time.monotonic() + START_S
         lines: list[str] = []
