@@ -12,6 +12,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
+      lockstep_peers: [/collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
       initial_position: [0.3, 0.8]
       lockstep_timeout_s: 20.0   # the controller waits for the planner's trajectory before state 0
       disturbance: {link: link2, force: [0.0, 0.0, 20.0], point: [0.0, 0.0, 0.0], frame: link,

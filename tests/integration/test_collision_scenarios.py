@@ -30,12 +30,11 @@ DT = 1e-3  # [s] simulator period
 # lockstep the sim advances one step per controller answer, so a few ms of wall latency are a few sim
 # steps; 0.1 s of sim time bounds it on a loaded machine.
 REACTION_LATENCY_S = 0.1
-# The run stops when /clock reaches the duration. The detector is not a lockstep participant: on a
-# loaded 2-core machine it may process samples a little slower than the lockstep loop produces them
-# and trail it (its reliable depth-1000 queue holds the backlog), so when the run is stopped the last
-# states may be recorded without their residual. A sample dropped inside the run shows up as a gap
-# (checked); at the end, up to 30 % of the run may be missing.
-END_SLACK_FRACTION = 0.3
+# The detector is a lockstep participant (sim `lockstep_peers: [/collision/residual]`): the sim steps
+# only once the residual of the current state has been published, so the detector can never trail the
+# loop or drop a sample. When the run is stopped (SIGINT to every node at once) only the very last state
+# may go out without its residual: one sample, two for safety.
+END_SLACK_SAMPLES = 2
 START_SLACK_S = 0.2  # [s] of sim time before the recorder has matched /collision/residual
 
 
@@ -84,16 +83,16 @@ def check_no_dropped_residual(bag, t_r) -> Aligned:
     """One residual per joint state with the same stamps and no sample missing inside the run.
 
     The recorder may join /collision/residual a little after the first states (the topic is
-    transient-local, so this is a safety margin) and the run stops while the detector trails the loop,
-    so the recorded residuals may start up to START_SLACK_S late and miss up to END_SLACK_FRACTION of
-    the samples at the end; inside, they must be contiguous, and the detector itself must have seen no
+    transient-local, so this is a safety margin), so the recorded residuals may start up to
+    START_SLACK_S late; at the end at most END_SLACK_SAMPLES may be missing (the detector is a
+    lockstep participant); inside, they must be contiguous, and the detector itself must have seen no
     gap (its diagnostics).
     """
     js = bag.joint_states()
     assert len(t_r) > 0
     i0 = int(np.argmin(np.abs(js.t - t_r[0])))
     assert js.t[i0] == pytest.approx(t_r[0], abs=1e-9) and t_r[0] <= START_SLACK_S
-    assert len(js.t) - (i0 + len(t_r)) <= END_SLACK_FRACTION * len(js.t), \
+    assert len(js.t) - (i0 + len(t_r)) <= END_SLACK_SAMPLES, \
         f"{len(t_r)} residual samples for {len(js.t)} joint states"
     np.testing.assert_allclose(t_r, js.t[i0:i0 + len(t_r)], atol=1e-9)  # contiguous, same stamps
     gaps = diag_values(bag, "gaps")
