@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import array
 import dataclasses
+import functools
 import math
 import sys
 import threading
@@ -241,7 +242,7 @@ class SimNode(Node):
         for topic in self.p.lockstep_peers if self.p.lockstep else ():
             self._peer_ns[topic] = -1
             self._peer_subs.append(self.create_subscription(
-                JointState, topic, lambda msg, topic=topic: self.on_peer(topic, msg), rosutil.STATE_QOS))
+                JointState, topic, functools.partial(self.on_peer, topic), rosutil.STATE_QOS))
         self.create_subscription(WrenchStamped, "sim/external_wrench", self.on_wrench, 10)
         self.create_service(Trigger, "sim/reset", self.on_reset)
         self.create_service(SetBool, "sim/pause", self.on_pause)
