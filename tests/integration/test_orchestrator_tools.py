@@ -135,7 +135,7 @@ def test_topic_pub_once_waits_for_a_subscriber(sim_env):
 
 
 def test_node_list_and_info(sim_env):
-    names = rc2(sim_env, "node", "list").stdout.split()
+    names = eventually(sim_env, ("node", "list"), "/sim").split()
     assert "/sim" in names and not [n for n in names if n.startswith("/_")]
     info = eventually(sim_env, ("node", "info", "/sim"), "    /joint_states: sensor_msgs/msg/JointState")
     assert "  Publishers:\n" in info and "    /joint_states: sensor_msgs/msg/JointState" in info

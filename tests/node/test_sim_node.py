@@ -342,7 +342,7 @@ def test_fault_parameters_change_the_applied_effort(harness, kind: str, value: f
 def test_external_wrench_topic_and_ground_truth(harness) -> None:
     model = RobotModel.from_robot("planar_2r")
     h = harness({"robot": "planar_2r", "initial_position": [0.0, 0.0]}, torque_policy(lambda k: [0.0, 0.0], until=5))
-    h.states_until(5)
+    h.states_until(6)  # states 0..5; state 5 is not answered, so the sim waits there (no race on n0)
     w = WrenchStamped()
     w.header.frame_id = "tip"
     w.wrench.force.z = 5.0  # world frame, at the tip's origin
@@ -350,8 +350,9 @@ def test_external_wrench_topic_and_ground_truth(harness) -> None:
     h.driver.wrench_pub.publish(w)
     assert wait_for(lambda: "topic" in h.sim.sim.wrenches)
     h.driver.policy = lambda k, s: command(s.header.stamp, [0.0, 0.0])
-    h.driver.pub.publish(command(h.driver.states[-1].header.stamp, [0.0, 0.0]))  # release the waiting step
-    n0 = len(h.driver.states)
+    assert len(h.driver.states) == 6
+    h.driver.pub.publish(command(h.driver.states[5].header.stamp, [0.0, 0.0]))  # release the waiting step
+    n0 = 6
     states = h.states_until(n0 + 3)
     _t, q, qd, eff = arrays(states)
     k = n0  # state n0 came out of a step with the wrench applied
