@@ -6,20 +6,12 @@ thread; every wait is bounded. ROS_DOMAIN_ID 30 (control range 30-34), localhost
 
 from __future__ import annotations
 
-import os
-import threading
-import time
 from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
-
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("RC2_TEST_DOMAIN_CONTROL", "30")
-
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -29,19 +21,15 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
 from rc2_control.nodes.controller_node import ControllerNode
+from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
+
+DOMAIN = domain_id(30, override="RC2_TEST_DOMAIN_CONTROL")
+use_domain(DOMAIN)
 
 WAIT_S = 10.0  # generous bound for discovery + one reply on a loaded 2-core machine
 G_TOL = 1e-9  # the node publishes float64 torques computed by the same model: exact up to rounding
 JOINTS = ["joint1", "joint2"]
-
-
-def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.005) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
+wait_for = waiter(WAIT_S)
 
 
 class FakeSim(Node):
@@ -77,43 +65,21 @@ class FakeSim(Node):
         return next(c for c in self.cmds if rosutil.stamp_ns(c.header.stamp) == want)
 
 
-class Harness:
+class Harness(PrivateRos):
     def __init__(self, params: dict) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
+        super().__init__(DOMAIN)
         overrides = [Parameter(k, value=v) for k, v in params.items()]
-        self.ctrl = ControllerNode(context=self.context, parameter_overrides=overrides)
-        self.sim = FakeSim(self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.ctrl)
-        self.executor.add_node(self.sim)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.ctrl = self.add(ControllerNode(context=self.context, parameter_overrides=overrides))
+        self.sim = self.add(FakeSim(self.context))
+        self.start()
         assert wait_for(lambda: self.sim.pub.get_subscription_count() >= 1
                         and self.sim.count_subscribers("/joint_commands") >= 1
                         and self.ctrl.cmd_pub.get_subscription_count() >= 1), "graph not ready"
 
-    def close(self) -> None:
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(3.0)
-        assert not self.thread.is_alive()
-        self.ctrl.destroy_node()
-        self.sim.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
 
 @pytest.fixture
 def harness() -> Iterator[Callable[[dict], Harness]]:
-    made: list[Harness] = []
-
-    def make(params: dict) -> Harness:
-        h = Harness(params)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.close()
+    yield from closing_factory(Harness)
 
 
 def test_gravity_compensation_answers_each_state_with_same_stamp(harness) -> None:
