@@ -8,22 +8,14 @@ Private rclpy context, executor in a thread, every wait bounded. ROS_DOMAIN_ID 4
 
 from __future__ import annotations
 
-import os
-import threading
-import time
 from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
-
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("RC2_TEST_DOMAIN_COLLISION", "45")
-
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -36,6 +28,10 @@ from rc2_control.collision import point_jacobian
 from rc2_control.model import RobotModel
 from rc2_control.nodes.collision_detector_node import CollisionDetectorNode
 from rc2_control.residual import MomentumResidual
+from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
+
+DOMAIN = domain_id(45, override="RC2_TEST_DOMAIN_COLLISION")
+use_domain(DOMAIN)
 
 WAIT_S = 10.0  # bound for discovery and for a few hundred messages on a loaded 2-core machine
 DT = 1e-3  # [s] joint-state period
@@ -43,26 +39,7 @@ DT = 1e-3  # [s] joint-state period
 # float64 values in between): equal up to rounding.
 SAME_TOL = 1e-12  # [N m]
 JOINTS = ["joint1", "joint2"]
-
-
-def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.005) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
-
-
-def test_wait_for_helper_is_honest() -> None:
-    """The wait helper must not report success early, nor miss a condition that becomes true."""
-    t0 = time.monotonic()
-    assert not wait_for(lambda: False, timeout=0.2)
-    assert time.monotonic() - t0 >= 0.2
-    flag = threading.Timer(0.1, lambda: box.append(1))
-    box: list[int] = []
-    flag.start()
-    assert wait_for(lambda: bool(box), timeout=2.0)
+wait_for = waiter(WAIT_S)  # its honesty is tested in tests/unit/test_support.py
 
 
 def synthetic_run(steps: int, ext_on_s: float | None, fault_bias: float = 0.0, fault_on_s: float = np.inf):
@@ -139,45 +116,23 @@ class Feeder(Node):
         return None
 
 
-class Harness:
+class Harness(PrivateRos):
     def __init__(self, params: dict) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
+        super().__init__(DOMAIN)
         overrides = [Parameter(k, value=v) for k, v in params.items()]
-        self.node = CollisionDetectorNode(context=self.context, parameter_overrides=overrides)
-        self.feed = Feeder(self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.executor.add_node(self.feed)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.node = self.add(CollisionDetectorNode(context=self.context, parameter_overrides=overrides))
+        self.feed = self.add(Feeder(self.context))
+        self.start()
         need_cmd = params.get("torque_source") == "commanded"
         assert wait_for(lambda: self.feed.pub.get_subscription_count() >= 1
                         and self.node.res_pub.get_subscription_count() >= 1
                         and (not need_cmd or self.feed.cmd_pub.get_subscription_count() >= 1)
                         and len(self.feed.detected) >= 1), "graph not ready"
 
-    def close(self) -> None:
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(3.0)
-        assert not self.thread.is_alive()
-        self.node.destroy_node()
-        self.feed.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
 
 @pytest.fixture
 def harness() -> Iterator[Callable[[dict], Harness]]:
-    made: list[Harness] = []
-
-    def make(params: dict) -> Harness:
-        h = Harness(params)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.close()
+    yield from closing_factory(Harness)
 
 
 def pure_residual(Q, V, TAU) -> np.ndarray:
