@@ -104,9 +104,14 @@ class PrivateRos:
     Usage: construct, ``add`` the nodes (made with ``context=self.context``), ``start``; ``close`` stops the
     executor, asserts its thread ended, destroys the nodes in the order they were added and shuts the
     context down. rclpy is imported here, not by the module, so that the pure unit tests can use the rest.
+
+    Args:
+        domain_id: ROS_DOMAIN_ID of the context (None: the environment's).
+        stop_first: spin with ``spin_once`` until a stop event and join the thread before shutting the
+            executor down (no race on the executor's handles), instead of ``spin`` ended by ``shutdown``.
     """
 
-    def __init__(self, domain_id: int | None = None) -> None:
+    def __init__(self, domain_id: int | None = None, stop_first: bool = False) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -116,7 +121,13 @@ class PrivateRos:
         rclpy.init(context=self.context, domain_id=domain_id)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes: list[Node] = []
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.stop_first = stop_first
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._spin if stop_first else self.executor.spin, daemon=True)
+
+    def _spin(self) -> None:
+        while not self.stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
 
     def add(self, node: N) -> N:
         """Spin ``node`` in this context's executor; returns it."""
@@ -128,9 +139,18 @@ class PrivateRos:
         self.thread.start()
 
     def close(self) -> None:
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(3.0)
-        assert not self.thread.is_alive(), "executor thread did not stop"
+        started = self.thread.ident is not None
+        if self.stop_first:
+            self.stop.set()
+            if started:
+                self.thread.join(3.0)
+                assert not self.thread.is_alive(), "executor thread did not stop"
+            self.executor.shutdown(timeout_sec=2.0)
+        else:
+            self.executor.shutdown(timeout_sec=2.0)
+            if started:
+                self.thread.join(3.0)
+                assert not self.thread.is_alive(), "executor thread did not stop"
         for node in self.nodes:
             node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)

@@ -7,22 +7,15 @@ bounded. ROS_DOMAIN_ID 35 (planning range 35-39), localhost discovery.
 from __future__ import annotations
 
 import math
-import os
-import threading
 import time
 from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
-
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("RC2_TEST_DOMAIN_PLANNING", "35")
-
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -33,27 +26,17 @@ from rc2_control.model import RobotModel
 from rc2_planning.cartesian import quaternion_from_matrix
 from rc2_planning.nodes.planner_node import PlannerNode, main
 from rc2_planning.timing import Quintic
+from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
+
+DOMAIN = domain_id(35, override="RC2_TEST_DOMAIN_PLANNING")
+use_domain(DOMAIN)
 
 WAIT_S = 10.0  # discovery + one plan on a loaded 2-core machine
 QUIET_S = 1.0  # how long "nothing was published" is watched after a refused goal (latched: would arrive at once)
 EXACT = 1e-9  # float64 samples of the same closed-form law: round-off only
 WAYPOINT_TOL = 1e-9  # the spline interpolates its waypoints exactly (linear solve round-off)
 JOINTS = ["joint1", "joint2"]
-
-
-def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.005) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
-
-
-def test_wait_for_helper_is_not_optimistic() -> None:
-    t0 = time.monotonic()
-    assert not wait_for(lambda: False, timeout=0.2)
-    assert time.monotonic() - t0 >= 0.2
+wait_for = waiter(WAIT_S)  # its honesty is tested in tests/unit/test_support.py
 
 
 class Listener(Node):
@@ -71,57 +54,29 @@ class Listener(Node):
         self.cart_pub = self.create_publisher(PoseStamped, "planner/cartesian_goal", 10)
 
 
-class Harness:
+class Harness(PrivateRos):
     def __init__(self, params: dict) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
+        super().__init__(DOMAIN, stop_first=True)
         overrides = [Parameter(k, value=v) for k, v in params.items()]
-        self.planner: PlannerNode | None = None
-        self.listener = Listener(self.context)
+        listener = Listener(self.context)
         try:
             self.planner = PlannerNode(context=self.context, parameter_overrides=overrides)
         except Exception:
+            listener.destroy_node()
             self.close()
             raise
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.planner)
-        self.executor.add_node(self.listener)
-        self.stop = threading.Event()
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
+        self.add(self.planner)
+        self.listener = self.add(listener)
+        self.start()
         assert wait_for(lambda: self.listener.goal_pub.get_subscription_count() >= 1
                         and self.listener.cart_pub.get_subscription_count() >= 1
                         and self.listener.wp_pub.get_subscription_count() >= 1
                         and self.planner.traj_pub.get_subscription_count() >= 1), "graph not ready"
 
-    def _spin(self) -> None:
-        while not self.stop.is_set():
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        if hasattr(self, "executor"):
-            self.stop.set()  # stop spinning before shutting the executor down (no race on its handles)
-            self.thread.join(3.0)
-            assert not self.thread.is_alive()
-            self.executor.shutdown(timeout_sec=2.0)
-        if self.planner is not None:
-            self.planner.destroy_node()
-        self.listener.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
 
 @pytest.fixture
 def harness() -> Iterator[Callable[[dict], Harness]]:
-    made: list[Harness] = []
-
-    def make(params: dict) -> Harness:
-        h = Harness(params)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.close()
+    yield from closing_factory(Harness)
 
 
 def _arrays(msg: JointTrajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
