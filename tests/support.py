@@ -139,6 +139,11 @@ class PrivateRos:
         self.thread.start()
 
     def close(self) -> None:
+        self.stop_executor()
+        self.destroy()
+
+    def stop_executor(self) -> None:
+        """Stop the executor and its thread (asserting that it ended)."""
         started = self.thread.ident is not None
         if self.stop_first:
             self.stop.set()
@@ -151,6 +156,9 @@ class PrivateRos:
             if started:
                 self.thread.join(3.0)
                 assert not self.thread.is_alive(), "executor thread did not stop"
+
+    def destroy(self) -> None:
+        """Destroy the added nodes, in the order they were added, and shut the context down."""
         for node in self.nodes:
             node.destroy_node()
         self._rclpy.try_shutdown(context=self.context)

@@ -8,7 +8,6 @@ small driver node that answers every state. Every wait is bounded. ROS_DOMAIN_ID
 from __future__ import annotations
 
 import math
-import os
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -16,15 +15,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ["ROS_DOMAIN_ID"] = str(1 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0) % 2)
-
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -33,6 +27,10 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
 from rc2_sim.nodes.sim_node import SimNode, spin
+from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
+
+DOMAIN = domain_id(1, 2)  # one per pytest-xdist worker
+use_domain(DOMAIN)
 
 WAIT_S = 15.0  # discovery + a few hundred lockstep steps on a loaded 2-core machine
 # The node publishes float64 states computed by pybullet, which integrates the same model as
@@ -42,15 +40,7 @@ DT = 1e-3
 JOINTS = ["joint1", "joint2"]
 
 Policy = Callable[[int, JointState], "JointState | None"]
-
-
-def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.002) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
+wait_for = waiter(WAIT_S, period=0.002)
 
 
 def command(stamp: Any, values: list[float], names: list[str] | None = None, field: str = "effort") -> JointState:
@@ -101,17 +91,13 @@ class Driver(Node):
         return {}
 
 
-class Harness:
+class Harness(PrivateRos):
     def __init__(self, params: dict[str, Any], policy: Policy) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
+        super().__init__(DOMAIN)
         overrides = [Parameter(k, value=v) for k, v in params.items()]
         self.sim = SimNode(context=self.context, parameter_overrides=overrides)
-        self.driver = Driver(self.context, policy)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.driver)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.driver = self.add(Driver(self.context, policy))
+        self.start()
         self.sim_thread = threading.Thread(target=spin, args=(self.sim,), daemon=True)
         self.sim_thread.start()
 
@@ -124,27 +110,15 @@ class Harness:
         self.sim._stop.set()
         self.sim_thread.join(3.0)
         assert not self.sim_thread.is_alive(), "sim loop did not stop"
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(3.0)
-        assert not self.thread.is_alive()
+        self.stop_executor()
         self.sim.close()
         self.sim.destroy_node()
-        self.driver.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        self.destroy()  # the driver
 
 
 @pytest.fixture
 def harness() -> Iterator[Callable[..., Harness]]:
-    made: list[Harness] = []
-
-    def make(params: dict[str, Any], policy: Policy) -> Harness:
-        h = Harness(params, policy)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.close()
+    yield from closing_factory(Harness)
 
 
 def arrays(states: list[JointState]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
