@@ -7,70 +7,41 @@ from __future__ import annotations
 
 import itertools
 import json
-import os
 import signal
 import subprocess
 import sys
-import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
-os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-os.environ["ROS_DOMAIN_ID"] = str(3 + int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0) % 2)
-
 import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from rc2_bringup import rosutil
+from tests.support import PrivateRos, domain_id, ros_env, use_domain, waiter
 
-DOMAIN = os.environ["ROS_DOMAIN_ID"]
+DOMAIN = domain_id(3, 2)  # one per pytest-xdist worker
+use_domain(DOMAIN)
 ROOT = Path(__file__).resolve().parents[2]
 RC2 = [sys.executable, "-m", "rc2_bringup.cli"]
 START_S = 20.0  # process start (imports, pybullet, DDS discovery) on a loaded 2-core machine
 EXIT_S = 2.0  # issue 2: clean exit on SIGINT and SIGTERM within 2 s
+wait_for = waiter(START_S, period=0.01)
 
 
-def wait_for(cond: Callable[[], bool], timeout: float, period: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
-
-
-def _env() -> dict[str, str]:
-    return os.environ | {"ROS_DOMAIN_ID": DOMAIN, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                         "PYTHONUNBUFFERED": "1"}
-
-
-class Listener:
+class Listener(PrivateRos):
     """A /joint_states subscriber in this (another) process."""
 
     def __init__(self) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node("listener", context=self.context)
+        super().__init__(DOMAIN)
+        self.node = self.add(rclpy.create_node("listener", context=self.context))
         self.stamps: list[tuple[float, int]] = []  # (wall time of arrival, stamp ns)
         self.node.create_subscription(JointState, "/joint_states", self._on, rosutil.STATE_QOS)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.start()
 
     def _on(self, msg: JointState) -> None:
         self.stamps.append((time.monotonic(), rosutil.stamp_ns(msg.header.stamp)))
-
-    def close(self) -> None:
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(3.0)
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture
@@ -81,12 +52,25 @@ def listener() -> Iterator[Listener]:
 
 
 def start_sim(*args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen([*RC2, "sim", *args], cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+    return subprocess.Popen([*RC2, "sim", *args], cwd=ROOT, env=ros_env(DOMAIN), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
 
 
+def assert_clean_exit_on(proc: subprocess.Popen[str], sig: signal.Signals) -> None:
+    """Signal ``proc``: it exits with status 0 within EXIT_S and prints no traceback."""
+    t_sig = time.monotonic()
+    proc.send_signal(sig)
+    rc = proc.wait(timeout=10.0)
+    elapsed = time.monotonic() - t_sig
+    out = proc.stdout.read() if proc.stdout else ""
+    assert rc == 0, out
+    assert elapsed < EXIT_S, f"exit took {elapsed:.2f} s"
+    assert "Traceback" not in out, out
+
+
 def test_help_lists_the_parameters() -> None:
-    out = subprocess.run([*RC2, "sim", "--help"], cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=60)
+    out = subprocess.run([*RC2, "sim", "--help"], cwd=ROOT, env=ros_env(DOMAIN), capture_output=True, text=True,
+                         timeout=60)
     assert out.returncode == 0
     for name in ("rate_hz", "lockstep_timeout_s", "safe_behaviour", "velocity_pd.kp", "fault.type", "camera.fx",
                  "obstacle.<name>.shape", "disturbance.frame"):
@@ -94,7 +78,7 @@ def test_help_lists_the_parameters() -> None:
 
 
 def test_bad_configuration_is_one_error_line_and_status_2() -> None:
-    out = subprocess.run([*RC2, "sim", "--robot", "no_such_robot"], cwd=ROOT, env=_env(), capture_output=True,
+    out = subprocess.run([*RC2, "sim", "--robot", "no_such_robot"], cwd=ROOT, env=ros_env(DOMAIN), capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 2
     errors = [ln for ln in out.stderr.splitlines() if ln.startswith("error:")]
@@ -125,14 +109,7 @@ def test_states_at_the_configured_rate_and_clean_exit_on_signal(listener: Listen
         assert abs(rate - rate_hz) < RATE_TOL * rate_hz, rate
         dts = {b[1] - a[1] for a, b in itertools.pairwise(window)}
         assert dts == {round(1e9 / RATE_HZ)}, "a sample was lost or the stamps are not k / rate_hz"
-        t_sig = time.monotonic()
-        proc.send_signal(sig)
-        rc = proc.wait(timeout=10.0)
-        elapsed = time.monotonic() - t_sig
-        out = proc.stdout.read() if proc.stdout else ""
-        assert rc == 0, out
-        assert elapsed < EXIT_S, f"exit took {elapsed:.2f} s"
-        assert "Traceback" not in out, out
+        assert_clean_exit_on(proc, sig)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -166,7 +143,7 @@ def test_clean_exit_while_waiting_in_lockstep() -> None:
 def test_bench_sim_prints_rates_and_a_json_line() -> None:
     """``rc2 bench sim`` on one robot, briefly: the figures exist, are positive and the node ran every step."""
     out = subprocess.run([*RC2, "bench", "sim", "--robots", "pendulum", "--steps", "200", "--sim-s", "0.2"],
-                         cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=120)
+                         cwd=ROOT, env=ros_env(DOMAIN), capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
     result = json.loads(out.stdout.strip().splitlines()[-1])
     (row,) = result["results"]
@@ -180,18 +157,11 @@ def test_clean_exit_while_stepping_in_lockstep(listener: Listener, sig: signal.S
     """Signal while the loop waits on its own wait set for the echo controller's answers."""
     proc = start_sim("--robot", "planar_2r", "--ros-args", "-p", "expected_subscribers:=2")
     echo = subprocess.Popen([sys.executable, "-m", "rc2_sim.nodes.echo_controller", "--until", "1e6",
-                             "--timeout", "60"], cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
+                             "--timeout", "60"], cwd=ROOT, env=ros_env(DOMAIN), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     try:
         assert wait_for(lambda: len(listener.stamps) > 50, START_S), "lockstep did not start"
-        t_sig = time.monotonic()
-        proc.send_signal(sig)
-        rc = proc.wait(timeout=10.0)
-        elapsed = time.monotonic() - t_sig
-        out = proc.stdout.read() if proc.stdout else ""
-        assert rc == 0, out
-        assert elapsed < EXIT_S, f"exit took {elapsed:.2f} s"
-        assert "Traceback" not in out, out
+        assert_clean_exit_on(proc, sig)
     finally:
         for p in (proc, echo):
             if p.poll() is None:
