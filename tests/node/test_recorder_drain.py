@@ -10,13 +10,10 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-
 import rclpy
 from rclpy.context import Context
 from rclpy.duration import Duration
@@ -27,18 +24,13 @@ from sensor_msgs.msg import JointState
 from rc2_bringup import rosutil
 from rc2_bringup.bagio import open_bag
 from rc2_bringup.recorder import RecorderNode, spin_until_signal
+from tests.support import use_domain, waiter
+
+use_domain()  # localhost discovery; the context below takes ROS_DOMAIN_ID 15 itself
 
 WAIT_S = 15.0  # discovery and acknowledgements on a loaded 2-core machine
 N_QUEUED = 800  # below the queue depth (1000): all of them fit in the recorder's reader history
-
-
-def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
+wait_for = waiter(WAIT_S, period=0.01)
 
 
 @pytest.fixture
