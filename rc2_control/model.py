@@ -31,6 +31,7 @@ References:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from math import isfinite
 from pathlib import Path
 from typing import Any
 
@@ -52,13 +53,24 @@ PARAMS_PER_BODY = 10
 PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 
 
+# Cost of a call: the control loop calls the model several times per 1 kHz step, so the wrapper keeps its own
+# work per call to one ``np.asarray`` + shape check + a finiteness test per argument. Pinocchio's Python
+# algorithms (rnea, aba, crba, computeGeneralizedGravity, nonLinearEffects, computeCoriolisMatrix,
+# computeFrameJacobian, computeJointTorqueRegressor, SE3.homogeneous) return *fresh* numpy arrays that own
+# their memory (a by-value copy of the Eigen result, not a view of ``Data``), so they are returned as they
+# are; crba's binding already fills the lower triangle (``make_symmetric``), so M needs no symmetrisation.
+# Anything read from ``Data`` or from a Pinocchio object's attribute is copied. tests/unit/test_model_fastpath.py
+# checks that no result is aliased to a later call.
+
+
 def _mat(x: Any, rows: int, cols: int) -> FloatArray:
-    """Pinocchio matrix -> (rows, cols) float array (its bindings return a 1-D array when a dimension is 1)."""
-    return np.array(x, dtype=float).reshape(rows, cols)
+    """Fresh Pinocchio matrix -> (rows, cols) float array (its bindings return a 1-D array when a dimension is 1)."""
+    m: FloatArray = x if x.ndim == 2 else x.reshape(rows, cols)
+    return m
 
 
 def _vout(x: Any, n: int) -> FloatArray:
-    """Pinocchio vector -> (n,) float array."""
+    """Pinocchio vector -> (n,) float array (a copy: use it for vectors read out of Pinocchio objects)."""
     return np.array(x, dtype=float).reshape(n)
 
 
@@ -149,6 +161,14 @@ class RobotModel:
         self._plain = [(int(model.joints[j].idx_q), int(model.joints[j].idx_v))
                        for j in range(1, model.njoints) if model.joints[j].nq == model.joints[j].nv]
         self._identity_map = not self._continuous and all(iq == iv for iq, iv in self._plain)
+        self._shape = (self.nv,)
+        self._n_params = PARAMS_PER_BODY * (model.njoints - 1)
+        self._zero_v: FloatArray = np.zeros(self.nv)
+        self._zero_v.flags.writeable = False
+        # Frame name -> index, first frame of that name (what Model.getFrameId(name) returns).
+        self._frame_ids: dict[str, int] = {}
+        for i, fname in enumerate(self.frame_names):
+            self._frame_ids.setdefault(fname, i)
         self.lower_limit: FloatArray = lower
         self.upper_limit: FloatArray = upper
         self.effort_limit: FloatArray = np.array(model.effortLimit, dtype=float).copy()
@@ -168,11 +188,18 @@ class RobotModel:
 
     # ------------------------------------------------------------------ argument checks
     def _vec(self, x: ArrayLike, name: str, n: int | None = None) -> FloatArray:
-        n = self.nv if n is None else n
+        """``x`` as a float array of shape (n,) (``n`` = nv by default), checked finite; no copy if it already is one.
+
+        The finiteness test is one sum (the cheapest test for the few entries of a joint vector): the sum of
+        the entries is finite iff every entry is, unless it overflows (|sum| > ~1.8e308), and only then are
+        the entries tested one by one.
+        """
         arr = np.asarray(x, dtype=float)
-        if arr.shape != (n,):
-            raise ValueError(f"{name}: expected shape ({n},) for {self.name} {self.joint_names}, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
+        shape = self._shape if n is None else (n,)
+        if arr.shape != shape:
+            raise ValueError(f"{name}: expected shape ({shape[0]},) for {self.name} {self.joint_names}, "
+                             f"got {arr.shape}")
+        if not isfinite(sum(arr.tolist())) and not np.all(np.isfinite(arr)):
             raise ValueError(f"{name}: not finite: {arr}")
         return arr
 
@@ -197,9 +224,10 @@ class RobotModel:
         """
         if frame is None:
             return self._ee_id if hasattr(self, "_ee_id") else self.frame_id(self.ee_frame)
-        if not self._model.existFrame(frame):
+        fid = self._frame_ids.get(frame)
+        if fid is None:
             raise ValueError(f"unknown frame '{frame}' in {self.name}; frames: {', '.join(self.frame_names)}")
-        return int(self._model.getFrameId(frame))
+        return fid
 
     # ------------------------------------------------------------------ dynamics
     def inertia(self, q: ArrayLike) -> FloatArray:
@@ -214,9 +242,7 @@ class RobotModel:
         References:
             002 eqs. (31)-(32) and section 5.3.1 (properties); Pinocchio CRBA.
         """
-        M = _mat(pin.crba(self._model, self._data, self._config(q)), self.nv, self.nv)
-        sym: FloatArray = np.triu(M) + np.triu(M, 1).T
-        return sym
+        return _mat(pin.crba(self._model, self._data, self._config(q)), self.nv, self.nv)
 
     def coriolis(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """Coriolis/centrifugal matrix C(q, qd) (Christoffel symbols): Mdot - 2C is skew-symmetric.
@@ -257,7 +283,8 @@ class RobotModel:
         Returns:
             (n,) g [N m or N].
         """
-        return _vout(pin.computeGeneralizedGravity(self._model, self._data, self._config(q)), self.nv)
+        g: FloatArray = pin.computeGeneralizedGravity(self._model, self._data, self._config(q))
+        return g
 
     def nle(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """Non-linear effects n(q, qd) = C(q, qd) qd + g(q).
@@ -266,7 +293,8 @@ class RobotModel:
             (n,) [N m or N].
         """
         v = self._vec(qd, "qd")
-        return _vout(pin.nonLinearEffects(self._model, self._data, self._config(q), v), self.nv)
+        n: FloatArray = pin.nonLinearEffects(self._model, self._data, self._config(q), v)
+        return n
 
     def inverse_dynamics(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
         """Joint torques tau = M qdd + C qd + g (recursive Newton-Euler, no friction).
@@ -282,7 +310,8 @@ class RobotModel:
         """
         v = self._vec(qd, "qd")
         a = self._vec(qdd, "qdd")
-        return _vout(pin.rnea(self._model, self._data, self._config(q), v, a), self.nv)
+        tau: FloatArray = pin.rnea(self._model, self._data, self._config(q), v, a)
+        return tau
 
     def forward_dynamics(self, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> FloatArray:
         """Joint accelerations qdd = M^-1 (tau - C qd - g) (articulated-body algorithm).
@@ -296,7 +325,8 @@ class RobotModel:
         """
         v = self._vec(qd, "qd")
         t = self._vec(tau, "tau")
-        return _vout(pin.aba(self._model, self._data, self._config(q), v, t), self.nv)
+        qdd: FloatArray = pin.aba(self._model, self._data, self._config(q), v, t)
+        return qdd
 
     def momentum(self, q: ArrayLike, qd: ArrayLike) -> FloatArray:
         """Generalised momentum p = M(q) qd (the quantity a momentum-observer residual tracks).
@@ -330,8 +360,9 @@ class RobotModel:
             (4, 4) homogeneous transform [m].
         """
         fid = self.frame_id(frame)
-        pin.framesForwardKinematics(self._model, self._data, self._config(q))
-        return np.array(self._data.oMf[fid].homogeneous, dtype=float)
+        pin.forwardKinematics(self._model, self._data, self._config(q))
+        T: FloatArray = pin.updateFramePlacement(self._model, self._data, fid).homogeneous  # a fresh 4x4
+        return T
 
     def jacobian(self, q: ArrayLike, frame: str | None = None) -> FloatArray:
         """Geometric Jacobian of a frame, world-aligned axes at the frame origin.
@@ -358,9 +389,9 @@ class RobotModel:
         """
         fid = self.frame_id(frame)
         v = self._vec(qd, "qd")
-        pin.forwardKinematics(self._model, self._data, self._config(q), v, np.zeros(self.nv))
+        pin.forwardKinematics(self._model, self._data, self._config(q), v, self._zero_v)
         acc = pin.getFrameClassicalAcceleration(self._model, self._data, fid, pin.LOCAL_WORLD_ALIGNED)
-        return np.concatenate([np.array(acc.linear, dtype=float), np.array(acc.angular, dtype=float)])
+        return np.array(acc.vector, dtype=float)  # [linear; angular]; copied: .vector is a view into acc
 
     # ------------------------------------------------------------------ linear parametrisation
     def regressor(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
@@ -379,7 +410,7 @@ class RobotModel:
         v = self._vec(qd, "qd")
         a = self._vec(qdd, "qdd")
         Y = pin.computeJointTorqueRegressor(self._model, self._data, self._config(q), v, a)
-        return _mat(Y, self.nv, PARAMS_PER_BODY * (self._model.njoints - 1))
+        return _mat(Y, self.nv, self._n_params)
 
     def parameters(self) -> FloatArray:
         """Dynamic parameters matching :meth:`regressor`.
