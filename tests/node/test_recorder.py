@@ -9,7 +9,6 @@ bounded; the recorder's progress is read from its /diagnostics (``messages``, ``
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -21,15 +20,9 @@ from typing import Any
 
 import numpy as np
 import pytest
-
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from rclpy.context import Context
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from ruamel.yaml import YAML
@@ -38,6 +31,9 @@ from std_msgs.msg import String
 
 from rc2_bringup import bag_cli, rosutil
 from rc2_bringup.bagio import BagError, open_bag
+from tests.support import PrivateRos, ros_env, use_domain, waiter
+
+use_domain()  # localhost discovery; each test gives its contexts and processes their own ROS_DOMAIN_ID
 
 ROOT = Path(__file__).resolve().parents[2]
 START_TIMEOUT_S = 20.0  # process start (imports ~1 s) + discovery on a loaded 2-core machine
@@ -49,41 +45,20 @@ FLUSH_PERIOD_S = 0.5  # recorder default flush_period_s
 # sat in its queue; the requirement is "at most about one second".
 LOSS_BOUND_S = 1.0
 JOINTS = ["joint1", "joint2"]
+wait_for = waiter(WAIT_S, period=0.01)  # its honesty is tested in tests/unit/test_support.py
 
 
-def wait_for(cond: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.01) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if cond():
-            return True
-        time.sleep(period)
-    return cond()
-
-
-def test_wait_for_helper_is_honest() -> None:
-    """The helper returns False when the condition never holds, and does not return early."""
-    t0 = time.monotonic()
-    assert wait_for(lambda: False, timeout=0.2) is False
-    assert time.monotonic() - t0 >= 0.2
-    flips = iter([False, False, True])
-    assert wait_for(lambda: next(flips), timeout=1.0) is True
-
-
-class Harness:
+class Harness(PrivateRos):
     """A private rclpy context with one node (publishers, /diagnostics listener) spun in a thread."""
 
     def __init__(self, domain_id: int) -> None:
+        super().__init__(domain_id)
         self.domain_id = domain_id
-        self.ctx = Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id)
-        self.node = Node("bag_test", context=self.ctx)
+        self.node = self.add(Node("bag_test", context=self.context))
         self.diag: dict[str, dict[str, str]] = {}
         self._lock = threading.Lock()
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
-        self.executor = SingleThreadedExecutor(context=self.ctx)
-        self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.start()
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         with self._lock:
@@ -93,13 +68,6 @@ class Harness:
     def diag_int(self, node: str, key: str) -> int:
         with self._lock:
             return int(self.diag.get(node, {}).get(key, "-1"))
-
-    def close(self) -> None:
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(3.0)
-        assert not self.thread.is_alive()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
 
 
 @pytest.fixture
@@ -115,9 +83,7 @@ def procs() -> Iterator[list[subprocess.Popen[bytes]]]:
 
 def start_recorder(procs: list[subprocess.Popen[bytes]], tmp_path: Path, domain_id: int, args: list[str],
                    cli: bool = False) -> subprocess.Popen[bytes]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
-    env.pop("ROS_LOCALHOST_ONLY", None)
+    env = ros_env(domain_id)
     module = ["rc2_bringup.cli", "bag", "record"] if cli else ["rc2_bringup.recorder", "--ros-args"]
     log = (tmp_path / "recorder.log").open("wb")
     p = subprocess.Popen([sys.executable, "-m", *module, *args], cwd=ROOT, env=env, stdout=log,
