@@ -63,7 +63,7 @@ class RecorderParams:
     discovery_period_s: float = param(0.25, "period of topic discovery [s, wall]", low=0.01, high=60.0)
     flush_period_s: float = param(0.5, "period of chunk close + flush / commit [s, wall]: the most lost on SIGKILL",
                                   low=0.01, high=60.0)
-    drain_timeout_s: float = param(1.0, "on stop, keep taking already received messages for at most this [s]",
+    drain_timeout_s: float = param(3.0, "on stop, keep taking already received messages for at most this [s]",
                                    low=0.0, high=60.0)
 
 
@@ -260,6 +260,9 @@ class RecorderNode(Node):
                                f"{self.output}{note}")
 
 
+DRAIN_IDLE_S = 0.3  # [s] wall time without a message that ends the drain on stop
+
+
 def spin_until_signal(node: Node, stop: list[int] | None = None) -> None:
     """Spin until SIGINT/SIGTERM, then drain the messages already received.
 
@@ -284,11 +287,16 @@ def spin_until_signal(node: Node, stop: list[int] | None = None) -> None:
         if isinstance(node, RecorderNode) and node.context.ok():
             node.destroy_timer(node._discovery_timer)  # only subscriptions left: each spin is a message
             node.destroy_timer(node._flush_timer)
-            deadline = time.monotonic() + node.params.drain_timeout_s
+            # Drain until the queues have been idle for DRAIN_IDLE_S (one empty 50 ms spin is not
+            # enough on a loaded machine: the executor may simply not have been scheduled yet).
+            now = time.monotonic()
+            deadline, idle_since = now + node.params.drain_timeout_s, now
             while time.monotonic() < deadline:
                 before = node.written
                 executor.spin_once(timeout_sec=0.05)
-                if node.written == before:
+                if node.written != before:
+                    idle_since = time.monotonic()
+                elif time.monotonic() - idle_since >= DRAIN_IDLE_S:
                     break
     finally:
         executor.remove_node(node)

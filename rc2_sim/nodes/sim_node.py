@@ -30,6 +30,7 @@ import array
 import dataclasses
 import functools
 import math
+import signal
 import sys
 import threading
 import time
@@ -718,12 +719,22 @@ def spin(node: Node) -> None:
 
     thread = threading.Thread(target=_spin, name="sim-executor", daemon=True)
     thread.start()
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        # SIGINT/SIGTERM only ask the loop to stop: a KeyboardInterrupt raised inside a binding call
+        # (take_message, publish) would surface as an error and a non-zero exit status.
+        def _on_signal(_signum: int, _frame: Any) -> None:
+            node._stop.set()
+
+        previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         node.run()
     finally:
         node._stop.set()
         executor.shutdown(timeout_sec=1.0)
         thread.join(timeout=1.0)
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def _help() -> str:
