@@ -101,7 +101,8 @@ class SimParams:
     coulomb_friction: tuple[float, ...] = param((), "Coulomb friction Fc per joint [N m] (() = none)", low=0.0)
     gravity: tuple[float, ...] = param((0.0, 0.0, -9.81), "world gravity [m/s^2]")
     max_time_s: float = param(0.0, "stop (exit 0) when sim time reaches this [s] (0 = unlimited)", low=0.0)
-    clock_every: int = param(10, "publish /clock every N steps (about 100 Hz at 1 kHz)", low=1, high=1_000_000)
+    clock_every: int = param(0, "publish /clock every N steps (0 = about 100 Hz: round(rate_hz / 100))", low=0,
+                             high=1_000_000)
     obstacles: tuple[str, ...] = param((), "names of static obstacles, each configured under obstacle.<name>.*")
 
 
@@ -213,6 +214,7 @@ class SimNode(Node):
             obstacles.append((name, op))
         self.sim = self._build_sim(obstacles)
         self.dt = 1.0 / self.p.rate_hz
+        self.clock_every = self.p.clock_every or max(1, round(self.p.rate_hz / 100.0))
         n = self.sim.n
         self.n = n
         self.mode = self.sim.command_mode
@@ -659,7 +661,7 @@ class SimNode(Node):
             self.publish_state(effort)
             if res is not None:
                 self.publish_wrench(t_s - self.dt, res)
-            if self.sim.k % p.clock_every == 0:
+            if self.sim.k % self.clock_every == 0:
                 self.publish_clock()
             if self.camera is not None and self.sim.k % self.camera_every == 0:
                 self.publish_camera()

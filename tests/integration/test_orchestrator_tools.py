@@ -20,7 +20,7 @@ from tests.integration.conftest import ROOT, launch_env
 pytestmark = pytest.mark.integration
 
 SIM_RATE_HZ = 200.0  # free-running, paced at real time: light on a shared 2-core machine
-CLOCK_EVERY = 10     # sim default: /clock every 10 steps -> 20 Hz
+CLOCK_EVERY = 10     # set on the sim below: /clock every 10 steps -> 20 Hz
 # start-up of the sim (pybullet + Pinocchio imports) and of each CLI process on loaded cores
 STARTUP_TIMEOUT_S = 60.0
 CLI_TIMEOUT_S = 30.0
@@ -36,7 +36,8 @@ def sim_env():
     env["ROS_DOMAIN_ID"] = str(domain)
     proc = subprocess.Popen(
         [sys.executable, "-m", "rc2_sim.nodes.sim_node", "--ros-args", "-p", "lockstep:=false",
-         "-p", f"rate_hz:={SIM_RATE_HZ}", "-p", "expected_subscribers:=0", "-p", "real_time_factor:=1.0"],
+         "-p", f"rate_hz:={SIM_RATE_HZ}", "-p", "expected_subscribers:=0", "-p", "real_time_factor:=1.0",
+         "-p", f"clock_every:={CLOCK_EVERY}"],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + STARTUP_TIMEOUT_S

@@ -192,6 +192,15 @@ def test_clock_is_published_every_clock_every_steps(harness) -> None:
     assert ns == [k * 10_000_000 for k in range(11)]  # 100 Hz of sim time at 1 kHz physics
 
 
+def test_clock_defaults_to_about_100_hz_whatever_the_physics_rate(harness) -> None:
+    """clock_every = 0 (default): /clock every round(rate_hz / 100) steps, i.e. 100 Hz of sim time at 500 Hz."""
+    h = harness({"robot": "pendulum", "rate_hz": 500.0}, lambda k, s: command(s.header.stamp, [0.0], ["joint1"]))
+    h.states_until(30)
+    assert wait_for(lambda: len(h.driver.clocks) >= 5)
+    ns = [rosutil.stamp_ns(c.clock) for c in h.driver.clocks[:5]]
+    assert ns == [k * 10_000_000 for k in range(5)]
+
+
 # --- bad input ---------------------------------------------------------------------------------------
 
 

@@ -30,7 +30,7 @@ def _is_forbidden(module: str) -> bool:
     return top in FORBIDDEN_TOP or top.endswith("_msgs") or top.endswith("_srvs")
 
 
-def _forbidden_imports(path: Path) -> list[str]:
+def _forbidden_imports(path: Path, root: Path = ROOT) -> list[str]:
     bad = []
     for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
         names: list[str] = []
@@ -38,18 +38,19 @@ def _forbidden_imports(path: Path) -> list[str]:
             names = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names = [node.module]
-        bad += [f"{path.relative_to(ROOT)}:{node.lineno} imports {n}" for n in names if _is_forbidden(n)]
+        bad += [f"{path.relative_to(root)}:{node.lineno} imports {n}" for n in names if _is_forbidden(n)]
     return bad
 
 
 def test_checker_detects_a_forbidden_import(tmp_path: Path) -> None:
-    """The static checker itself must flag an offending file (otherwise the next test proves nothing)."""
-    probe = ROOT / "rc2_vision" / "_probe_forbidden.py"
-    probe.write_text("def f():\n    import rclpy.node\n    from sensor_msgs.msg import Image\n")
-    try:
-        assert len(_forbidden_imports(probe)) == 2
-    finally:
-        probe.unlink()
+    """The static checker itself must flag an offending file (otherwise the next test proves nothing).
+
+    The probe lives in a temporary directory, never in the source tree, where a parallel test worker
+    importing the pure packages could pick it up.
+    """
+    probe = tmp_path / "_probe_forbidden.py"
+    probe.write_text("def f():\n    import rclpy.node\n    from sensor_msgs.msg import Image\n    import numpy\n")
+    assert len(_forbidden_imports(probe, root=tmp_path)) == 2
 
 
 def test_pure_layer_has_no_ros_or_plotting_imports() -> None:
