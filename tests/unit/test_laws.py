@@ -225,6 +225,19 @@ def test_pid_anti_windup_bounds_the_integral(model) -> None:
     assert np.abs(law.integral).max() <= 30.0
 
 
+def test_pid_conditional_integration_stops_winding_up_a_saturated_joint(model) -> None:
+    """With the clamp out of the way (huge i_limit), only conditional integration can keep the integral
+    from growing while Kp e alone already exceeds the effort limit in the direction of the error."""
+    law = make_law("pid", model, PidGains(kp=(1000.0,), kd=(0.0,), ki=(1e4,), i_limit=(1e12,)))
+    q = np.array([0.0, 0.0])
+    ref = Reference(2)
+    ref.set_joint(np.array([3.0, 3.0]))  # Kp e = 3000 N m >> 100 N m effort limit
+    for k in range(100):
+        law.step(k * 1e-3, q, np.zeros(2), ref)
+    # without it the integral would be Ki e t = 1e4 * 3 * 0.1 = 3000 N m
+    assert np.abs(law.integral).max() == 0.0
+
+
 def test_gravity_gradient_bound_matches_closed_form_for_planar_2r(model) -> None:
     """α = max ||∂g/∂q|| (002 eq. (76)); planar_2r: g1 = a c1 + b c12, g2 = b c12, a = (m1 rc1 + m2 L1) g0,
     b = m2 rc2 g0 (parameters from config/robots/planar_2r.urdf)."""

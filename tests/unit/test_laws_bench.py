@@ -5,19 +5,25 @@ from __future__ import annotations
 import json
 
 from rc2_control.bench import bench_robot, main
+from rc2_control.laws import LAWS
 
 
 def test_bench_times_every_law_against_rnea() -> None:
+    """Every torque law of the registry is timed, and each ratio is its time over the RNEA time of the same run.
+
+    Speed itself is measured by `rc2 bench control`, not asserted here (a shared machine is noisy).
+    """
     res = bench_robot("planar_2r", steps=30, repeats=1)
     laws = res["laws"]
     assert isinstance(laws, dict)
-    for name in ("pd", "computed_torque", "adaptive", "cartesian_fl", "robust"):
-        assert laws[name]["us"] > 0
-    assert float(res["rnea_us"]) > 0  # type: ignore[arg-type]
-    # computed torque evaluates the inverse dynamics once: it cannot be cheaper than one raw RNEA
-    assert laws["computed_torque"]["ratio"] >= 1.0
-    # the adaptive law needs five regressor evaluations: dearer than computed torque
-    assert laws["adaptive"]["us"] > laws["computed_torque"]["us"]
+    torque_laws = {name for name, cls in LAWS.items() if cls.command_mode == "torque"}
+    assert set(laws) == torque_laws
+    rnea_us = float(res["rnea_us"])  # type: ignore[arg-type]
+    assert rnea_us > 0
+    for name, row in laws.items():
+        assert row["us"] > 0, name
+        # the ratio is rounded to 0.1 and the time to 0.01 us
+        assert abs(row["ratio"] - row["us"] / rnea_us) <= 0.05 + 0.005 / rnea_us, name
 
 
 def test_bench_command_prints_json_last(capsys) -> None:
