@@ -43,7 +43,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 
 from rc2_bringup import rosutil
-from rc2_bringup.bagio import typestore
+from rc2_bringup.bagio import METADATA_VERSION, typestore
 from rc2_bringup.rosutil import param
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
@@ -129,7 +129,7 @@ class RecorderNode(Node):
         self._wanted = {self._resolve(t) for t in p.topics}
         self._writer: Writer | None = None
         try:
-            writer = Writer(self.output, version=Writer.VERSION_LATEST, storage_plugin=STORAGES[p.storage])
+            writer = Writer(self.output, version=METADATA_VERSION, storage_plugin=STORAGES[p.storage])
             writer.open()
             self._writer = writer
         except (WriterError, OSError) as exc:

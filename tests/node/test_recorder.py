@@ -176,6 +176,9 @@ def test_sigint_records_exactly_what_was_published(tmp_path: Path, procs: list[A
     finally:
         h.close()
 
+    meta = YAML(typ="safe").load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"  # what Jazzy's ros2 bag reads
+    assert meta["message_count"] == sum(t["message_count"] for t in meta["topics_with_message_count"])
     with open_bag(bag_dir) as bag:
         topics = bag.topics
         assert topics["/joint_states"] == ("sensor_msgs/msg/JointState", n)
