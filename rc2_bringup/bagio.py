@@ -32,7 +32,7 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 import numpy.typing as npt
@@ -55,7 +55,7 @@ from ruamel.yaml import YAML
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
-METADATA_VERSION = 9
+METADATA_VERSION: Final = 9  # rosbag2 metadata version written and read (Jazzy)
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 STORAGE_SUFFIXES = {".mcap": "mcap", ".db3": "sqlite3"}
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
