@@ -12,7 +12,7 @@ nodes:
     parameters:
       lockstep_peers: [/collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
       initial_position: [-1.0, 1.2, -1.0]
-      lockstep_timeout_s: 20.0   # the controller waits for the planner's trajectory before state 0
+      lockstep_timeout_s: 20.0   # wall; a loaded machine must not turn into a different experiment
     required: true
   - module: trajectory_planner
     name: trajectory_planner

@@ -14,7 +14,7 @@ nodes:
     parameters:
       lockstep_peers: [/collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
       initial_position: [0.3, 0.8]
-      lockstep_timeout_s: 20.0   # the controller waits for the planner's trajectory before state 0
+      lockstep_timeout_s: 20.0   # wall; a loaded machine must not turn into a different experiment
       disturbance: {link: link2, force: [0.0, 0.0, 20.0], point: [0.0, 0.0, 0.0], frame: link,
                     start_s: 2.0, end_s: 3.0}
     required: true

@@ -80,7 +80,8 @@ class SimParams:
                               "(torque robot + inner PD velocity loop + gravity compensation, 001 Task 2)",
                               choices=("", *COMMAND_MODES))
     lockstep: bool = param(True, "wait for the command answering each state before stepping")
-    lockstep_timeout_s: float = param(1.0, "wall time to wait for a lockstep command before the safe behaviour [s]",
+    lockstep_timeout_s: float = param(5.0, "wall time to wait for a lockstep command before the safe behaviour [s] "
+                                      "(generous: a stall of a loaded machine must not change the experiment)",
                                       low=1e-3, high=3600.0)
     expected_subscribers: int = param(1, "/joint_states subscribers to match before step 0", low=0, high=1000)
     lockstep_peers: tuple[str, ...] = param((), "further lockstep participants: topics (sensor_msgs/JointState) on "
