@@ -26,9 +26,9 @@ import time
 from typing import Any
 
 import numpy as np
-import pybullet as pb
 
 from rc2_control.robots import available_robots, load_robot_spec
+from rc2_sim._pybullet import pb
 from rc2_sim.physics import Simulation
 
 

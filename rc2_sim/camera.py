@@ -21,8 +21,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 from numpy.typing import NDArray
+
+from rc2_sim._pybullet import pb
 
 
 def rpy_to_matrix(rpy: tuple[float, float, float] | NDArray[np.float64]) -> NDArray[np.float64]:

@@ -42,10 +42,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 from numpy.typing import NDArray
 
 from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING, Friction
+from rc2_sim._pybullet import pb
 from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.faults import ActuatorFault
 
