@@ -530,9 +530,35 @@ def _scaling_factor(a: Array, b: Array, lo: Array, hi: Array, free: NDArray[np.b
     return min(1.0, float(s_max)), critical
 
 
+def _feasible_vertex(J: Array, r: Array, lo: Array, hi: Array) -> Array | None:
+    """A solution of J x = r with lo <= x <= hi, or None when there is none (J of full row rank m).
+
+    The feasible set is a polytope; if it is not empty it has a vertex, where n − m coordinates sit at
+    a bound and the other m solve a non-singular m x m minor. All C(n, m) 2^(n−m) candidates are tried
+    (6 for a 2-D task of 3 joints, 14 for 6-D of 7), so this runs only when the greedy SNS scaled.
+    """
+    m, n = J.shape
+    if m > n or rank(J) < m:
+        return None
+    for free in itertools.combinations(range(n), m):
+        Jf = J[:, free]
+        if abs(float(np.linalg.det(Jf))) <= 1e-12 * max(1.0, float(np.abs(Jf).max()) ** m):
+            continue
+        fixed = [i for i in range(n) if i not in free]
+        for sides in itertools.product((0, 1), repeat=len(fixed)):
+            x = np.zeros(n)
+            for i, side in zip(fixed, sides):
+                x[i] = hi[i] if side else lo[i]
+            x[list(free)] = np.linalg.solve(Jf, r - J @ x)
+            if np.all(x >= lo - BOUND_TOL) and np.all(x <= hi + BOUND_TOL):
+                return x
+    return None
+
+
 def _sns(J: Array, v: Array, c: Array, lo: Array, hi: Array, rtol: float) -> SNSResult:
     """SNS core: x with J x = s v + c, lo <= x <= hi, the scale s in [0, 1] as large as the greedy
-    saturation of the most critical joint finds (Flacco-De Luca-Khatib, as in 002 §2.6)."""
+    saturation of the most critical joint finds (Flacco-De Luca-Khatib, as in 002 §2.6); s = 1
+    whenever an unscaled solution exists (:func:`_feasible_vertex` when the greedy order misses it)."""
     m, n = J.shape
     if np.any(lo > hi):
         raise ValueError("SNS bounds must satisfy lower <= upper")
@@ -561,6 +587,15 @@ def _sns(J: Array, v: Array, c: Array, lo: Array, hi: Array, rtol: float) -> SNS
         if rank(J * free, rtol) < m:
             break
     s, free_b, xn_b = best
+    if s < 1.0:
+        # The greedy order can saturate a joint that an exact solution needs free and then run out of
+        # rank (e.g. 2 of 3 joints saturated for a 2-D task). Scale only when no unscaled solution
+        # exists: look for one among the vertices of {x : J x = v + c, lo <= x <= hi}.
+        vertex = _feasible_vertex(J, v + c, lo, hi)
+        if vertex is not None:
+            its += 1
+            at_bound = (np.abs(vertex - lo) <= BOUND_TOL) | (np.abs(vertex - hi) <= BOUND_TOL)
+            return SNSResult(np.clip(vertex, lo, hi), 1.0, at_bound, its)
     JWp = pinv(J * free_b, rtol)
     its += 1
     x = xn_b + JWp @ (s * v + c - J @ xn_b)

@@ -187,7 +187,7 @@ def test_reduced_gradient_executes_task_and_matches_minor_choice() -> None:
     q = np.array([0.3, 1.0, -0.6])
     J = tip_jacobian(q)
     cols = rd.best_minor(J)
-    dets = {c: abs(np.linalg.det(J[:, c])) for c in itertools.combinations(range(3), 2)}
+    dets: dict[tuple[int, ...], float] = {c: abs(np.linalg.det(J[:, c])) for c in itertools.combinations(range(3), 2)}
     assert dets[cols] == max(dets.values())
     r, g = rng.normal(size=2), rng.normal(size=3)
     qd = rd.reduced_gradient(J, r, g)
@@ -317,9 +317,11 @@ def test_conflicting_tasks_range_test() -> None:
 # --- SNS --------------------------------------------------------------------------------------------------------
 
 
-def lp_max_scale(J: np.ndarray, v: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
-    """Exact max s in [0, 1] s.t. J x = s v, lo <= x <= hi (vertex enumeration of the small LP)."""
+def lp_max_scale(J: np.ndarray, v: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: np.ndarray | None = None) -> float:
+    """Exact max s in [0, 1] s.t. J x = s v + c, lo <= x <= hi (vertex enumeration of the small LP in
+    (x, s)); −1 when no s in [0, 1] is feasible."""
     m, n = J.shape
+    rhs = np.zeros(m) if c is None else c
     A = np.hstack([J, -v[:, None]])
     cands = [(i, b) for i in range(n) for b in (lo[i], hi[i])] + [(n, 0.0), (n, 1.0)]
     best = -1.0
@@ -334,7 +336,7 @@ def lp_max_scale(J: np.ndarray, v: np.ndarray, lo: np.ndarray, hi: np.ndarray) -
         Af = A[:, free]
         if abs(np.linalg.det(Af)) < 1e-12:
             continue
-        x[free] = np.linalg.solve(Af, -A[:, idx] @ x[idx])
+        x[free] = np.linalg.solve(Af, rhs - A[:, idx] @ x[idx])
         if np.all(x[:n] >= lo - 1e-9) and np.all(x[:n] <= hi + 1e-9) and -1e-9 <= x[n] <= 1 + 1e-9:
             best = max(best, float(x[n]))
     return best
@@ -383,22 +385,84 @@ def test_sns_two_joint_saturation_by_hand() -> None:
     assert res.scale == pytest.approx(4.5 / 6.0) and np.allclose(res.command, [2.0, 0.5, 2.0], atol=EXACT)
 
 
+SNS_ACC_CASES = 300  # random and by-design problems each: ~1 s with the LP oracle
+# 2-D task, 3 joints: after one saturation the remaining 2x2 system is determined, so the greedy scale is
+# close to the LP optimum (measured worst ratio 0.998 over these cases); 0.9 still flags a wrong scale.
+SNS_ACC_NEAR_OPTIMAL = 0.9
+TASK_TOL = 1e-7  # J q̈ = s ẍ − J̇ q̇ with |q̈| <= 10 rad/s², |J| ~ 1.5: round-off of the pseudo-inverse solves
+
+
 def test_sns_acceleration_level() -> None:
-    """002 §2.6.1: J q̈ = s ẍ − J̇ q̇ within the acceleration bounds; bounds from V and A (items 3-4)."""
+    """002 §2.6.1: J q̈ = s ẍ − J̇ q̇ within the acceleration bounds (items 3-4 for the bounds), and the
+    task is scaled only when it must: s = 1 on problems feasible by design and whenever the exact LP says
+    an unscaled solution exists; otherwise s < 1, s <= the LP optimum and close to it."""
     rng = np.random.default_rng(10)
     lo, hi = rd.acceleration_bounds(np.array([0.9, 0.0, -0.5]), v_max=1.0, a_max=10.0, dt=0.01)
     assert np.allclose(lo, [-10.0, -10.0, -10.0]) and np.allclose(hi, [10.0, 10.0, 10.0])
     lo, hi = rd.acceleration_bounds(np.array([0.95, 0.0, -0.98]), v_max=1.0, a_max=10.0, dt=0.01)
     assert np.allclose(hi, [5.0, 10.0, 10.0]) and np.allclose(lo, [-10.0, -10.0, -2.0])
-    for _ in range(100):
-        q, qd = rng.uniform(-2, 2, 3), rng.uniform(-0.5, 0.5, 3)
-        J, jdq = tip_jacobian(q), ARM.jacobian_dot_qd(q, qd)[:2]
-        xdd = rng.normal(size=2) * 20
+
+    # by hand: J = [[0.3, -0.07, -0.03], [1.3, 1, 0.5]], |q̈_i| <= 1, ẍ − J̇ q̇ = J (1, 0.9, 0.9) = (0.21, 2.65).
+    # The pinv (1.005, 1.077, 0.534) breaks joints 1 and 2; the greedy order saturates joint 2 (the most
+    # critical), then joint 1, and is left with one joint for a 2-D task (s = 0.997), although
+    # (1, 0.9, 0.9) is inside the bounds: SNS must still return s = 1.
+    J, jdq, box = np.array([[0.3, -0.07, -0.03], [1.3, 1.0, 0.5]]), np.array([0.2, -0.4]), np.ones(3)
+    for level in ("velocity", "acceleration"):
+        res = (rd.sns_velocity(J, np.array([0.21, 2.65]), -box, box) if level == "velocity"
+               else rd.sns_acceleration(J, np.array([0.21, 2.65]) + jdq, jdq, -box, box))
+        assert res.scale == 1.0, level
+        assert np.allclose(J @ res.command, [0.21, 2.65], atol=TASK_TOL) and np.abs(res.command).max() <= 1.0
+
+    def problem() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        q, qd = rng.uniform(-2, 2, 3), rng.uniform(-0.9, 0.9, 3)
         lo, hi = rd.acceleration_bounds(qd, 1.0, 10.0, 0.01)
+        return tip_jacobian(q), ARM.jacobian_dot_qd(q, qd)[:2], lo, hi
+
+    def check_bounds_and_task(res: rd.SNSResult, J: np.ndarray, xdd: np.ndarray, jdq: np.ndarray,
+                              lo: np.ndarray, hi: np.ndarray) -> None:
+        assert np.all(res.command >= lo - rd.BOUND_TOL) and np.all(res.command <= hi + rd.BOUND_TOL)
+        assert np.allclose(J @ res.command, res.scale * xdd - jdq, atol=TASK_TOL)
+
+    # feasible by design: ẍ = J a + J̇ q̇ for an a inside the bounds, one joint of it on its bound (so the
+    # pseudo-inverse solution often is not inside and SNS must find another one)
+    outside_pinv = 0
+    for _ in range(SNS_ACC_CASES):
+        J, jdq, lo, hi = problem()
+        a = rng.uniform(lo, hi)
+        k = int(rng.integers(3))
+        a[k] = hi[k] if rng.random() < 0.5 else lo[k]
+        xdd = J @ a + jdq
+        res = rd.sns_acceleration(J, xdd, jdq, lo, hi)
+        assert res.scale == 1.0, (J, jdq, lo, hi, a)
+        check_bounds_and_task(res, J, xdd, jdq, lo, hi)
+        p = rd.pinv(J) @ (xdd - jdq)
+        outside_pinv += int(np.any(p < lo) or np.any(p > hi))
+    assert outside_pinv > 50  # the pseudo-inverse alone would have failed in many of them
+
+    # random problems against the exact LP optimum of s (independent of SNS)
+    counts = {"pinv": 0, "saturated": 0, "scaled": 0, "infeasible": 0}
+    for _ in range(SNS_ACC_CASES):
+        J, jdq, lo, hi = problem()
+        xdd = rng.normal(size=2) * rng.uniform(2.0, 30.0)
         res = rd.sns_acceleration(J, xdd, jdq, lo, hi)
         assert np.all(res.command >= lo - rd.BOUND_TOL) and np.all(res.command <= hi + rd.BOUND_TOL)
-        if res.scale > 0.0:
-            assert np.allclose(J @ res.command, res.scale * xdd - jdq, atol=1e-7)
+        p = rd.pinv(J) @ (xdd - jdq)
+        s_opt = lp_max_scale(J, xdd, lo, hi, -jdq)
+        if np.all(p >= lo) and np.all(p <= hi):
+            counts["pinv"] += 1
+            assert res.scale == 1.0 and np.allclose(res.command, p, atol=EXACT)
+        elif s_opt >= 1.0 - 1e-9:
+            counts["saturated"] += 1
+            assert res.scale == 1.0  # an unscaled solution exists: SNS must not scale
+            check_bounds_and_task(res, J, xdd, jdq, lo, hi)
+        elif s_opt >= 0.0:
+            counts["scaled"] += 1
+            assert SNS_ACC_NEAR_OPTIMAL * s_opt - 1e-9 <= res.scale <= s_opt + 1e-9 and res.scale < 1.0
+            check_bounds_and_task(res, J, xdd, jdq, lo, hi)
+        else:  # even s = 0 is infeasible (−J̇ q̇ alone breaks a bound): no scale can help, bounds still hold
+            counts["infeasible"] += 1
+            assert res.scale < 1.0
+    assert counts["pinv"] > 20 and counts["saturated"] > 5 and counts["scaled"] > 20, counts
 
 
 def test_velocity_bounds_respect_position_range() -> None:
