@@ -15,19 +15,29 @@ Parameters that do not affect the measured coordinates, or only in combination (
 of a planar arm), are not identifiable: the pseudo-inverse then returns the minimum-norm
 correction (002 §1.3 note); calibrate an identifiable subset (``parameters=``) to recover them.
 
+Report of the estimate error against the measurement noise (planar 3R arm, link lengths and joint
+offsets perturbed, tip (x, y) measured)::
+
+    python -m rc2_control.calibration [--sigma 0 1e-5 1e-4 1e-3] [--trials 5] [--experiments 25] [--seed 0]
+
+prints one row per noise level: sigma [m], mean ||psi_hat − psi_true||, and their ratio (constant in the
+linear regime of least squares; the noise-free row recovers the parameters to round-off).
+
 References:
     002 §1 (eqs. (1)-(7), §1.3 algorithm and examples 1.3.1-1.3.3).
 """
 
 from __future__ import annotations
 
+import argparse
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from rc2_control.kinematics import PARAMETER_ORDER, DHTable
+from rc2_control.kinematics import PARAMETER_ORDER, DHTable, planar_dh
 from rc2_control.redundancy import pinv, rank
 
 Array = NDArray[np.float64]
@@ -179,3 +189,91 @@ def error_vs_noise(nominal: DHTable, true: DHTable, qs: Array, noise_levels: Seq
             errs.append(float(np.linalg.norm(res.table.parameters()[sel] - true.parameters()[sel])))
         out[k] = float(np.mean(errs))
     return out
+
+
+# --- report: estimate error vs noise level -----------------------------------------------------------------
+
+REPORT_LENGTHS = (0.5, 0.5, 0.5)  # planar_3r link lengths [m] (config/robots/planar_3r.urdf)
+REPORT_NOISE_LEVELS = (0.0, 1e-5, 1e-4, 1e-3)  # [m]: noise-free, a laser tracker ... a cheap camera
+REPORT_PERTURBATION = 0.02  # true − nominal DH parameters drawn in ±2 cm / ±0.02 rad
+
+
+@dataclass(frozen=True)
+class NoiseRow:
+    """One row of :func:`noise_report`.
+
+    Attributes:
+        sigma: measurement noise standard deviation [m].
+        error: mean estimate error ||psi_hat − psi_true|| over the trials [m and rad mixed].
+        ratio: error / sigma (NaN for sigma = 0, printed as "-").
+    """
+
+    sigma: float
+    error: float
+    ratio: float
+
+
+def noise_report(noise_levels: Sequence[float] = REPORT_NOISE_LEVELS, *, experiments: int = 25, trials: int = 5,
+                 seed: int = 0) -> list[NoiseRow]:
+    """Estimate error against noise for the planar 3R arm (a_i and theta_i calibrated, tip (x, y) measured).
+
+    The true arm is the nominal one with every a_i, theta_i perturbed uniformly in ±REPORT_PERTURBATION;
+    ``experiments`` random configurations are measured with Gaussian noise of each ``sigma``.
+
+    Args:
+        noise_levels: noise standard deviations [m].
+        experiments: number of configurations (2 equations each, 6 parameters).
+        trials: noise draws averaged per level.
+        seed: seed of the perturbation, configurations and noise.
+
+    Returns:
+        one :class:`NoiseRow` per noise level, in the given order.
+
+    References:
+        002 §1.3 (iterative least squares), example 1.3.2 (link lengths from tip positions).
+    """
+    if experiments < 3 or trials < 1:
+        raise ValueError("the report needs at least 3 experiments (6 parameters) and 1 trial")
+    rng = np.random.default_rng(seed)
+    nominal = planar_dh(REPORT_LENGTHS)
+    idx = parameter_indices(nominal, ("a", "theta"))
+    psi = nominal.parameters()
+    psi[idx] += rng.uniform(-REPORT_PERTURBATION, REPORT_PERTURBATION, len(idx))
+    true = nominal.with_parameters(psi)
+    qs = rng.uniform(-math.pi, math.pi, (experiments, nominal.n_joints))
+    errs = error_vs_noise(nominal, true, qs, noise_levels, parameters=idx, coords=(0, 1), trials=trials,
+                          seed=seed + 1)
+    return [NoiseRow(float(sg), float(e), float(e / sg) if sg > 0.0 else math.nan)
+            for sg, e in zip(noise_levels, errs)]
+
+
+def format_report(rows: Sequence[NoiseRow]) -> str:
+    """The rows of :func:`noise_report` as a text table (header line, then one line per row)."""
+    lines = [f"{'sigma [m]':>12} {'error':>12} {'error/sigma':>12}"]
+    lines += [f"{r.sigma:12.3e} {r.error:12.3e} " + ("           -" if math.isnan(r.ratio) else f"{r.ratio:12.3f}")
+              for r in rows]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m rc2_control.calibration``: print the estimate-error-vs-noise table."""
+    ap = argparse.ArgumentParser(prog="python -m rc2_control.calibration",
+                                 description="DH calibration of the planar 3R arm: estimate error vs noise level")
+    ap.add_argument("--sigma", type=float, nargs="+", default=list(REPORT_NOISE_LEVELS),
+                    help="measurement noise std devs [m]")
+    ap.add_argument("--trials", type=int, default=5, help="noise draws per level")
+    ap.add_argument("--experiments", type=int, default=25, help="measured configurations")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    if any(sg < 0.0 or not math.isfinite(sg) for sg in args.sigma):
+        ap.error("--sigma values must be finite and >= 0")
+    try:
+        rows = noise_report(args.sigma, experiments=args.experiments, trials=args.trials, seed=args.seed)
+    except ValueError as exc:
+        ap.error(str(exc))
+    print(format_report(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -6,6 +6,9 @@ References: 002 §1 (eqs. (1)-(7), algorithm §1.3, example 1.3.2).
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -115,6 +118,59 @@ def test_estimate_error_grows_linearly_with_noise() -> None:
     assert ratios.max() / ratios.min() < 3.0
     # and of order sqrt(p / l): 6 parameters from 50 equations with O(1) sensitivity -> a few sigma at most
     assert ratios.max() < 10.0
+
+
+LINEAR_SPREAD = 3.0  # error/sigma constant to within a factor 3 across the noise decades (5 draws each: ~±30 %)
+RATIO_MAX = 10.0  # 6 parameters from 50 equations with O(1) sensitivity: the error is a few sigma at most
+REPORT_TIMEOUT_S = 60.0  # the module run takes ~1 s; a generous bound on a loaded 2-core machine
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def parse_report(text: str) -> list[tuple[float, float, float]]:
+    """Rows (sigma, error, ratio) of the printed table; '-' (sigma = 0) parses as NaN."""
+    lines = text.strip().splitlines()
+    assert lines[0].split() == ["sigma", "[m]", "error", "error/sigma"], lines[0]
+    return [tuple(math.nan if f == "-" else float(f) for f in ln.split()) for ln in lines[1:]]  # type: ignore[misc]
+
+
+def check_report_rows(rows: list[tuple[float, float, float]], levels: tuple[float, ...]) -> None:
+    assert [r[0] for r in rows] == pytest.approx(list(levels), rel=1e-3)  # printed with 4 significant digits
+    noisy = [r for r in rows if r[0] > 0.0]
+    for sigma, err, ratio in rows:
+        if sigma == 0.0:
+            assert err < RECOVERY_TOL and math.isnan(ratio)  # noise-free: recovered to 1e-6 (issue 7)
+        else:
+            assert ratio == pytest.approx(err / sigma, rel=1e-2)  # printed ratio is error/sigma (3-4 digits)
+    errs = [r[1] for r in noisy]
+    assert errs == sorted(errs) and errs[-1] > 10.0 * errs[0]  # the error grows with the noise ...
+    ratios = [r[2] for r in noisy]
+    assert max(ratios) / min(ratios) < LINEAR_SPREAD and max(ratios) < RATIO_MAX  # ... linearly
+
+
+def test_noise_report_table(capsys: pytest.CaptureFixture[str]) -> None:
+    """The report of python -m rc2_control.calibration: one row per sigma, noise-free row to 1e-6, error ∝ sigma."""
+    levels = cal.REPORT_NOISE_LEVELS
+    assert levels[0] == 0.0 and len(levels) >= 3
+    rows = cal.noise_report(levels)
+    assert [r.sigma for r in rows] == list(levels)
+    assert cal.main([]) == 0
+    printed = parse_report(capsys.readouterr().out)
+    assert len(printed) == len(levels)
+    check_report_rows(printed, levels)
+    for row, (sigma, err, _) in zip(rows, printed):  # the table prints exactly noise_report's rows
+        assert err == pytest.approx(row.error, rel=1e-3) and sigma == pytest.approx(row.sigma, rel=1e-3)
+
+
+def test_noise_report_module_entry_point() -> None:
+    """``python -m rc2_control.calibration --sigma ...`` runs as documented and prints the table."""
+    levels = (0.0, 1e-4, 1e-2)
+    out = subprocess.run([sys.executable, "-m", "rc2_control.calibration", "--sigma", *map(str, levels),
+                          "--trials", "3"], cwd=ROOT, capture_output=True, text=True, timeout=REPORT_TIMEOUT_S)
+    assert out.returncode == 0, out.stderr
+    check_report_rows(parse_report(out.stdout), levels)
+    bad = subprocess.run([sys.executable, "-m", "rc2_control.calibration", "--sigma", "-1"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=REPORT_TIMEOUT_S)
+    assert bad.returncode == 2 and ">= 0" in bad.stderr
 
 
 def test_calibrate_input_checks() -> None:
