@@ -16,6 +16,8 @@ nodes:
       command_mode: velocity_pd
       initial_position: [-0.5, 0.5]
       viscous_friction: [0.1, 0.1]
+      # no velocity_pd.* here: the simulator's default loop gains, from which (with this friction)
+      # tests/integration/test_kinematic_scenarios.py derives the position lag it allows
     required: true
   - module: controller
     name: controller

@@ -3,22 +3,28 @@
 planar_3r_task_priority and planar_3r_sns (002 §2.5, §2.6) on the ideal velocity robot; the 001 Tasks 2-5
 on planar_2r (001 eqs. (18)-(37)). Oracles: the tasks' definitions evaluated on the recorded joint states with
 RobotModel (task 1 angle, tip on the circle / line, joint stops, distances), the rank test of 002 §21.0.2 for
-compatibility, and the pseudo-inverse velocity of the nominal path for "scaled only where needed".
+compatibility, the pseudo-inverse velocity of the nominal path for "scaled only where needed", and for 001 Task 2
+the velocity loop's tracking lag integrated along the spline with RobotModel.
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from rc2_control import kinematics as kin
 from rc2_control import redundancy as rd
 from rc2_control.laws.kinematic import cubic_timing
 from rc2_control.model import RobotModel
+from rc2_sim.physics import VELOCITY_PD_KD_DEFAULT, VELOCITY_PD_KP_DEFAULT
 
 pytestmark = pytest.mark.integration
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "config" / "scenarios"
 
 DEG = math.pi / 180.0
 # --- planar_3r_task_priority (config/scenarios/planar_3r_task_priority.yaml) ---
@@ -28,8 +34,12 @@ TASK1_TOL_RAD = 1e-3  # issue 7: link 2 vertical within 1e-3 rad throughout (J1 
 # Circle at 250 Hz with K = 50: Euler lag of a 0.7 m/s peak tip speed; measured 2e-4 m (off-line 7e-4 m).
 TASK2_TOL_M = 2e-3
 # --- planar_3r_sns ---
-SNS_START, SNS_GOAL, SNS_T, SNS_VMAX = np.array([1.2, 0.3]), np.array([-0.4, 1.0]), 2.0, 1.0
-VEL_TOL = 1e-9  # the velocity robot applies the command exactly; SNS bounds hold to round-off
+SNS_START, SNS_GOAL, SNS_T = np.array([1.2, 0.3]), np.array([-0.4, 1.0]), 2.0
+# The SNS bound is the controller's velocity_limit gain in planar_3r_sns.yaml, 1 rad/s on every joint, not the
+# URDF's 10 rad/s (config/robots/planar_3r.urdf): the pseudo-inverse path peaks at 1.7 rad/s, so the URDF bound
+# would never be active. /joint_commands is checked against exactly SNS_VMAX.
+SNS_VMAX, URDF_VMAX = 1.0, 10.0
+VEL_TOL = 1e-9  # SNS bounds hold to round-off (BOUND_TOL); the velocity robot applies the command exactly
 LINE_TOL_M = 1e-3  # straight-line deviation at 250 Hz, K = 20: measured 2.5e-4 m off-line
 # "Only where needed": where the plain pseudo-inverse of the nominal path velocity is within 95 % of the
 # bound, the path must run at >= 97 % of its nominal speed (finite-difference speed estimate: ~1 % error).
@@ -39,7 +49,15 @@ Q_MIN, Q_MAX = np.array([-60 * DEG, -90 * DEG]), np.array([60 * DEG, 90 * DEG]) 
 # Behind the PD velocity loop (500 Hz, default gains) a joint overshoots its stop by the loop lag:
 # measured 0.12 deg; 1 deg still tells a stop from no stop (the line needs q2 ~ 100 deg).
 STOP_OVERSHOOT_RAD = 1 * DEG
-JOINT_SPLINE_TOL_RAD = 0.05  # 001 Task 2 open-loop velocity tracking: measured 0.02 rad max at 1 kHz
+# 001 Task 2 has no position feedback, so q − q_d is the integral of the velocity loop's tracking lag. The loop
+# tau = Kp (q̇_r − q̇) + g(q) (kd = 0, rc2_sim defaults Kp = (200, 30)) settles within M_ii / Kp_i ~ 10 ms on
+# q̇_r − q̇ = Kp^-1 (M q̈ + C q̇ + F q̇), so q − q_d ≈ −∫ Kp^-1 (M q̈_d + C q̇_d + F q̇_d) dt along the reference
+# (:func:`velocity_loop_lag`): peak 0.020 rad on joint 2 (Kp = 30), final 0.014 rad (friction and the Coriolis
+# terms do not integrate to zero). The run matches this model within 9.5e-4 rad; LAG_MODEL_TOL_RAD leaves 2x for
+# what it neglects (the 10 ms transient, the one-step command delay at 500 Hz). The bound on |q − q_d| is the
+# model's peak lag plus that tolerance (~0.022 rad).
+LAG_MODEL_TOL_RAD = 2e-3
+SPLINE_Q0, SPLINE_GOAL, SPLINE_T = np.array([-0.5, 0.5]), np.array([0.8, 1.2]), 2.0
 GOAL_TOL_M = 1e-3  # Task 4's P control settles on the goal (K = 50, 1 s after the path ends: e^-50)
 LOST_PATH_M = 0.05  # Task 3 path B ends ~8 cm from its goal (001 Fig. 15); 5 cm is a clear miss
 B_START, B_GOAL = np.array([1.4, -0.3]), np.array([0.6, 1.2])
@@ -60,6 +78,24 @@ def controller_status(bag) -> dict[str, float]:
                     except ValueError:
                         pass
     return out
+
+
+def joint_spline(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q_d, q̇_d, q̈_d of the 001 Task 2 cubic spline (cubic_timing from SPLINE_Q0 to SPLINE_GOAL in SPLINE_T)."""
+    dq = SPLINE_GOAL - SPLINE_Q0
+    if t <= 0.0 or t >= SPLINE_T:
+        return (SPLINE_Q0 if t <= 0.0 else SPLINE_GOAL), np.zeros(2), np.zeros(2)
+    s, sd = cubic_timing(t, SPLINE_T)
+    return SPLINE_Q0 + s * dq, sd * dq, (6.0 - 12.0 * t / SPLINE_T) / SPLINE_T**2 * dq
+
+
+def velocity_loop_lag(model: RobotModel, t: np.ndarray, kp: np.ndarray, friction: np.ndarray) -> np.ndarray:
+    """Quasi-static position lag (len(t) x 2) of the open-loop spline behind the PD velocity loop:
+    −∫ Kp^-1 (M q̈_d + C q̇_d + F q̇_d) dt, trapezoidal on the sample times t (001 eqs. (18)-(23))."""
+    ev = np.array([(model.inverse_dynamics(*joint_spline(tk)) - model.gravity(joint_spline(tk)[0])
+                    + friction * joint_spline(tk)[1]) / kp for tk in t])
+    steps = 0.5 * (ev[1:] + ev[:-1]) * np.diff(t)[:, None]
+    return np.asarray(-np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)]), dtype=float)
 
 
 def tip_path(model: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -93,10 +129,19 @@ def test_planar_3r_task_priority(run_scenario):
 
 
 def test_planar_3r_sns_bounds_and_time_scaling(run_scenario):
+    scenario = yaml.safe_load((SCENARIOS / "planar_3r_sns.yaml").read_text())
+    gains = next(n for n in scenario["nodes"] if n["name"] == "controller")["parameters"]["gains"]
+    assert gains["velocity_limit"] == [SNS_VMAX]  # the bound SNS enforces is this controller gain ...
+    model = RobotModel.from_robot("planar_3r")
+    np.testing.assert_array_equal(model.velocity_limit, URDF_VMAX)  # ... not the URDF's, which is 10x looser
     res = run_scenario("planar_3r_sns")
     js = check_run(res, TP_RATE_HZ, 3.2)
-    model = RobotModel.from_robot("planar_3r")
-    assert np.abs(js.velocity).max() <= SNS_VMAX + VEL_TOL
+    cmd = res.bag.joint_states("/joint_commands")
+    assert len(cmd.t) > 0 and np.isfinite(cmd.velocity).all()
+    peak = np.abs(cmd.velocity).max()
+    # every commanded joint velocity within exactly SNS_VMAX, and SNS does drive joints onto it
+    assert SNS_VMAX - VEL_TOL <= peak <= SNS_VMAX + VEL_TOL, peak
+    assert np.abs(js.velocity).max() <= SNS_VMAX + VEL_TOL  # the ideal velocity robot moved at those commands
     x = tip_path(model, js.position)
     d = SNS_GOAL - SNS_START
     normal = np.array([-d[1], d[0]]) / np.linalg.norm(d)
@@ -105,6 +150,7 @@ def test_planar_3r_sns_bounds_and_time_scaling(run_scenario):
     st = controller_status(res.bag)
     assert SNS_T < st["path_done_time"] < js.t[-1]  # later than nominal, within the run
     assert st["sns_min_scale"] < 0.9 and st["path_progress"] == 1.0
+    assert cmd.t[-1] >= st["path_done_time"]  # the checked commands cover the whole path
 
     # scaled only where needed: at each sample, the nominal speed at the same path point
     sigma = np.clip((x - SNS_START) @ d / (d @ d), 0.0, 1.0)
@@ -129,14 +175,21 @@ def test_planar_3r_sns_bounds_and_time_scaling(run_scenario):
 
 
 def test_001_task2_joint_spline_through_velocity_loop(run_scenario):
+    sim = yaml.safe_load((SCENARIOS / "planar_2r_001_joint_spline.yaml").read_text())["nodes"][0]["parameters"]
+    assert not any(k.startswith("velocity_pd") for k in sim)  # the simulator's default loop gains ...
+    assert VELOCITY_PD_KD_DEFAULT == (0.0, 0.0)  # ... with kd = 0: the lag model below has no kd term
     res = run_scenario("planar_2r_001_joint_spline")
     js = check_run(res, 500.0, 2.5)
-    q0, goal = np.array([-0.5, 0.5]), np.array([0.8, 1.2])
-    q_d = np.array([q0 + cubic_timing(t, 2.0)[0] * (goal - q0) for t in js.t])
-    assert np.abs(js.position - q_d).max() <= JOINT_SPLINE_TOL_RAD
-    ref = res.bag.joint_states("controller/reference")
-    np.testing.assert_allclose(ref.position, [q0 + cubic_timing(t, 2.0)[0] * (goal - q0) for t in ref.t], atol=1e-12)
     model = RobotModel.from_robot("planar_2r")
+    q_d = np.array([joint_spline(t)[0] for t in js.t])
+    lag = velocity_loop_lag(model, js.t, np.array(VELOCITY_PD_KP_DEFAULT), np.array(sim["viscous_friction"]))
+    tol = np.abs(lag).max() + LAG_MODEL_TOL_RAD  # the loop's own peak lag plus the model's error
+    err = js.position - q_d
+    assert np.abs(err).max() <= tol, (np.abs(err).max(), tol)
+    resid = np.abs(err - lag).max(axis=0)  # the error is that lag, sample by sample
+    assert resid.max() <= LAG_MODEL_TOL_RAD, resid
+    ref = res.bag.joint_states("controller/reference")
+    np.testing.assert_allclose(ref.position, [joint_spline(t)[0] for t in ref.t], atol=1e-12)
     g = np.array([model.gravity(q) for q in js.position])
     # a torque robot: the applied torque hovers around gravity compensation (001 Task 2.2, Fig. 10)
     assert np.abs(js.effort - g).mean() < 0.5 * np.abs(g).mean()
