@@ -207,6 +207,26 @@ def test_pd_without_gravity_settles_where_kp_e_equals_g(model) -> None:
     assert np.abs(q_eq - q_des).min() > 10 * EQ_TOL  # the error is real, not a tolerance artefact
 
 
+def test_pd_gravity_approx_settles_where_kp_e_equals_the_gravity_estimate_error(model) -> None:
+    """002 eq. (79): with an approximate ĝ (believed masses x0.7) the equilibrium solves Kp e = g(q) - ĝ(q);
+    with the exact ĝ = g the same law (eq. (93)) settles at q_d."""
+    kp = np.array([200.0, 100.0])
+    gains = PdGains(kp=tuple(kp), kd=(30.0,))
+    believed = model.with_mass_scale(0.7)
+    q_des = np.array([0.5, 0.3])
+    _, Q_approx, _, _ = simulate(model, make_law("pd_gravity_approx", believed, gains), setpoint(q_des),
+                                 q_des, [0.0, 0.0], 6.0)
+    _, Q_exact, _, _ = simulate(model, make_law("pd_gravity_approx", model, gains), setpoint(q_des),
+                                q_des, [0.0, 0.0], 6.0)
+    q_eq = _pd_equilibrium(model, kp, q_des, lambda q: model.gravity(q) - believed.gravity(q))
+    EQ_TOL = 1e-4  # as in the PD test: after 6 s the transient is e^-(~10) of the initial offset [rad]
+    np.testing.assert_allclose(Q_approx[-1], q_eq, atol=EQ_TOL)
+    np.testing.assert_allclose(Q_exact[-1], q_des, atol=EQ_TOL)
+    assert np.abs(q_eq - q_des).max() > 30 * EQ_TOL  # 30 % of g uncompensated: a real offset, ~0.3 of the PD one
+    q_pd = _pd_equilibrium(model, kp, q_des, model.gravity)
+    np.testing.assert_allclose(q_eq - q_des, 0.3 * (q_pd - q_des), rtol=0.1)  # g - ĝ = 0.3 g: ~linear in Kp⁻¹ g
+
+
 @pytest.mark.parametrize("name", ["pid", "pid_saturated"])
 def test_pid_removes_the_gravity_error(model, name) -> None:
     """002 eqs. (80)-(81): the integral term recovers the error of an uncompensated PD."""
@@ -295,6 +315,36 @@ def test_computed_torque_error_follows_the_linear_second_order_solution(model) -
     jerk = np.max(np.array([0.5, 0.4]) * (2 * np.pi * np.array([0.5, 0.8])) ** 3)
     ZOH_TOL = 2e-3 * np.abs(e0).max() + 1.5 * (DT / 2) * jerk / 100.0
     assert np.abs(E - analytic).max() < ZOH_TOL
+
+
+def test_computed_torque_with_the_believed_viscous_friction(model) -> None:
+    """002 eq. (87) with F̂v (Law.set_friction): the plant has Fv = diag(2, 1.5) N m s/rad; joint 1 turns at
+    ω = 1 rad/s, joint 2 is held. With F̂v = Fv the error dynamics stay ë + Kd ė + Kp e = 0 (e -> 0); with
+    F̂v = 0 they become ë + Kd ė + Kp e = M(q)⁻¹ Fv q̇, whose steady state (q2 and q̇ constant, so M is
+    constant) is e = Kp⁻¹ M(q)⁻¹ Fv q̇."""
+    fv, w, q2, kp = np.array([2.0, 1.5]), 1.0, 0.7, 100.0
+
+    def ramp(t: float, ref: Reference) -> None:
+        ref.set_joint(np.array([w * t, q2]), np.array([w, 0.0]), np.zeros(2))
+
+    def final_error(believed_fv):
+        law = make_law("computed_torque", model, TrackingGains(kp=(kp,), kd=(20.0,)))
+        law.set_friction(believed_fv)
+        T, Q, QD, _ = simulate(model, law, ramp, [0.0, q2], [w, 0.0], 3.0, friction=fv)
+        r = Reference(2)
+        ramp(T[-1], r)
+        return r.q - Q[-1], Q[-1], QD[-1]
+
+    # The 1 ms command hold lags the torque by dt/2 of its rate, dominated by the gravity torque turning with
+    # joint 1 (~15 N m/s): |Δe| ~ ||M⁻¹|| 15 (dt/2) / Kp ~ 1e-4 rad (measured 1.5e-4). 3 s: the uncompensated
+    # friction also adds the damping M⁻¹ Fv to the error dynamics, whose slow pole (~ -3 1/s) has then died out.
+    ZOH_TOL = 3e-4
+    e_exact, _, _ = final_error(fv)
+    assert np.abs(e_exact).max() < ZOH_TOL
+    e_none, q, qd = final_error(np.zeros(2))
+    predicted = np.linalg.solve(model.inertia(q), fv * qd) / kp
+    assert np.abs(predicted).max() > 100 * ZOH_TOL  # the friction error is real (~0.06 rad on joint 2)
+    np.testing.assert_allclose(e_none, predicted, atol=ZOH_TOL + 1e-3 * np.abs(predicted).max())
 
 
 @pytest.mark.parametrize("name", ["feedforward_pd", "feedforward_variable_pd", "computed_torque_pid", "passivity"])
@@ -436,9 +486,11 @@ def test_cartesian_fl_tracks_a_circle_with_linear_error_dynamics(model) -> None:
 
 # ------------------------------------------------------------------ saturation
 @pytest.mark.parametrize("name", [n for n in ISSUE_LAWS if n != "zero"])
-def test_torque_beyond_effort_limit_is_clamped(model, name) -> None:
-    """A believed model 100x heavier than the robot (or Kp = 1e4 for the model-free laws) asks for torques beyond
-    the URDF limit (100 N m); clamping brings them back."""
+def test_heavy_believed_model_demands_torque_beyond_the_effort_limit(model, name) -> None:
+    """The set-up of the node's saturation test (tests/node/test_controller_node.py, which checks that the node's
+    clamp brings each command exactly to the limit): a believed model 100x heavier than the robot (or Kp = 1e4 for
+    the model-free laws) makes every law ask for more than the URDF limit (100 N m) - the laws themselves do not
+    clamp, so the node's clamp is really exercised."""
     gains_cls = LAWS[name].Gains
     gains = gains_cls(kp=(1e4,)) if name in ("pd", "pid", "pid_saturated") else None
     law = make_law(name, model.with_mass_scale(100.0), gains)
@@ -446,9 +498,6 @@ def test_torque_beyond_effort_limit_is_clamped(model, name) -> None:
     ref.x = np.array([0.5, 0.0, 1.0])
     u = law.step(0.0, np.array([0.0, 0.0]), np.array([0.0, 0.0]), ref)
     assert np.abs(u).max() > model.effort_limit.max()
-    clamped, n = clamp(u.copy(), model.effort_limit)
-    assert n >= 1
-    assert np.abs(clamped).max() <= model.effort_limit.max()
 
 
 @pytest.mark.parametrize(("name", "tol"), [
