@@ -238,8 +238,21 @@ def test_each_law_rejects_bad_references_and_saturates(harness, law) -> None:
     assert wait_for(lambda: h.ctrl.n_rejected >= before + 4)  # the trajectory is checked at the next state
     assert np.isfinite(cmd.effort).all()
     limit = RobotModel.from_robot("planar_2r").effort_limit
-    assert np.abs(cmd.effort).max() == pytest.approx(limit.max())  # clamped, exactly at the limit
-    assert h.ctrl.n_clamped_steps >= 1
+    # Replay the law the node built (same believed model, gains, friction, reference, states and stamps) to get
+    # its unclamped command: the node must send exactly that, clipped joint by joint to the URDF limits.
+    from rc2_control.laws import Reference, make_law
+
+    replay = make_law(law, h.ctrl.model, h.ctrl.gains)
+    replay.set_friction(h.ctrl.law.fv)
+    ref = Reference.hold(h.ctrl.ref.q)
+    if h.ctrl.ref.x is not None:
+        ref.x = h.ctrl.ref.x.copy()
+    zero = np.zeros(2)
+    replay.step(0.0, zero, zero, ref)
+    raw = replay.step(0.001, zero, zero, ref).copy()
+    assert np.abs(raw).max() > limit.max()  # the law asks for more than the actuators can give
+    np.testing.assert_allclose(cmd.effort, np.clip(raw, -limit, limit), atol=G_TOL)
+    assert h.ctrl.n_clamped_steps == 2  # both answered states were clamped, and counted
     if law not in CARTESIAN:
         np.testing.assert_allclose(h.ctrl.ref.q, [1.0, 0.5])  # the valid set-point survived
 
@@ -365,3 +378,30 @@ def test_cartesian_trajectory_is_interpolated_from_the_current_tip(harness) -> N
     assert h.sim.answer(2.0, q, [0.0, 0.0]) is not None
     np.testing.assert_allclose(h.ctrl.ref.x, [0.9, 0.0, 0.8], atol=LINEAR_TOL)
     np.testing.assert_allclose(h.ctrl.ref.xd, 0.0, atol=LINEAR_TOL)
+
+
+def test_believed_viscous_friction_reaches_the_law(harness) -> None:
+    """model.viscous_friction -> Law.set_friction: computed torque (002 eq. (87)) adds F̂v qd to its command."""
+    fv = np.array([0.3, 0.2])
+    kd = 5.0
+    h = harness({"law": "computed_torque", "gains.kp": [100.0], "gains.kd": [kd], "model.viscous_friction": fv.tolist(),
+                 "setpoint.position": [0.4, -0.2]})
+    np.testing.assert_array_equal(h.ctrl.law.fv, fv)
+    model = RobotModel.from_robot("planar_2r")
+    q, qd = np.array([0.4, -0.2]), np.array([0.5, -0.4])
+    cmd = h.sim.answer(0.0, q, qd)
+    assert cmd is not None
+    without = model.inverse_dynamics(q, qd, kd * (0.0 - qd))  # e = 0, set-point: a = -Kd qd
+    np.testing.assert_allclose(cmd.effort, without + fv * qd, atol=G_TOL)
+    assert np.abs(fv * qd).min() > 1e6 * G_TOL  # the friction term is far above the comparison tolerance
+
+
+def test_wrong_size_believed_friction_refuses_to_start() -> None:
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        with pytest.raises(ValueError, match="viscous_friction"):
+            ControllerNode(context=context, parameter_overrides=[
+                Parameter("model.viscous_friction", value=[0.1, 0.2, 0.3])])
+    finally:
+        rclpy.try_shutdown(context=context)
