@@ -139,18 +139,35 @@ def test_robust_law_beats_computed_torque_with_a_20_percent_mass_error(run_scena
 
 
 def test_adaptive_control_estimates_the_payload(run_scenario) -> None:
-    """planar_2r_adaptive_payload: 002 eqs. (110)-(111); unknown 1.5 kg tip payload, estimate within 5 %."""
+    """planar_2r_adaptive_payload: 002 eqs. (110)-(111), Th. 4; unknown 1.5 kg tip payload.
+
+    The estimate must stay within 5 % of the true mass over the whole last 20 % of the run (not only at its
+    last sample), and the tracking error's envelope - max |e| over successive 1 s windows - must shrink
+    window after window, ending below the regulation tolerance.
+    """
     res = _run(run_scenario, "planar_2r_adaptive_payload")
+    duration = 5.0  # config/scenarios/planar_2r_adaptive_payload.yaml
     est = res.bag.messages("/controller/estimate")
     assert len(est) > 4000
     m_hat = np.array([m.data[0] for _, m in est])
     M_TRUE = 1.5  # config/robots/planar_2r_payload.urdf
     PAYLOAD_REL_TOL = 0.05  # issue 4
-    assert abs(m_hat[-1] - M_TRUE) < PAYLOAD_REL_TOL * M_TRUE, m_hat[-1]
+    # one estimate per answered state (lockstep, 1 kHz): the last 20 % of the samples = the last ~1 s of sim time
+    last = np.arange(m_hat.size) >= 0.8 * m_hat.size
+    dev = np.abs(m_hat[last] - M_TRUE)
+    assert dev.max() < PAYLOAD_REL_TOL * M_TRUE, (m_hat[last].min(), m_hat[last].max())
+    assert abs(m_hat[0] - M_TRUE) > 0.5 * M_TRUE  # it started from 0 kg: the estimate really moved
     t, q_ref, _, q, _ = _aligned(res.bag)
     e = np.abs(q_ref - q).max(axis=1)
-    early, late = e[(t - t[0]) < 1.0].max(), e[(t - t[0]) > 4.0].max()
-    assert late < 0.2 * early, (early, late)  # the tracking error goes to zero as the estimate converges
+    tr = t - t[0]
+    # 1 s windows: the first four each hold a full 0.7 s segment of the multi-point trajectory (comparable
+    # excitation), the last one its end and the hold. The run is deterministic (lockstep), so the order needs
+    # no slack (measured: each window at most 0.6 of the one before).
+    WINDOW_S = 1.0
+    env = np.array([e[(tr >= k * WINDOW_S) & (tr < (k + 1) * WINDOW_S)].max() for k in range(int(duration / WINDOW_S))])
+    assert (np.diff(env) < 0).all(), env  # the envelope decreases window after window
+    assert env[-1] < REG_TOL, env  # the tracking error goes to zero (to the regulation tolerance)
+    assert env[0] > 10 * REG_TOL, env  # there was an error to remove (the estimate starts at 0 kg)
 
 
 def _ee_positions(bag) -> np.ndarray:
@@ -184,3 +201,58 @@ def test_cartesian_fl_tracks_a_circle(run_scenario, model) -> None:
     CIRCLE_TOL = 2e-3  # [m]: exact linearisation up to the 1 kHz hold of the command
     assert np.linalg.norm(p - p_des, axis=1).max() < CIRCLE_TOL
     assert np.ptp(p[:, 0]) > 0.3  # it really went round (diameter 0.4 m over 0.75 turn)
+
+
+def _ik_2r(p: np.ndarray, l1: float = 1.0, l2: float = 0.6) -> np.ndarray:
+    """Elbow-up (q2 > 0) inverse kinematics of planar_2r (link lengths from config/robots/planar_2r.urdf)."""
+    x, z = p[0], p[2]
+    q2 = np.arccos((x * x + z * z - l1 * l1 - l2 * l2) / (2 * l1 * l2))
+    return np.array([np.arctan2(z, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2)), q2])
+
+
+def test_cartesian_pd_follows_a_circle_with_its_predicted_steady_lag(run_scenario, model) -> None:
+    """planar_2r_cartesian_pd with controller.circle.*: J^T PD + gravity (002 eq. (118)) on a moving target.
+
+    (118) damps the joint velocity, not the error rate, so it cannot track a moving point exactly. On the
+    circle (q ≈ q_d(t), the IK of p_d(t)) the closed loop M q̈ + C q̇ + Fv q̇ = Jᵀ Kp e - Kd q̇ gives the
+    quasi-static steady lag
+
+        e_lag(t) = Kp⁻¹ J(q_d)⁻ᵀ [M(q_d) q̈_d + C(q_d, q̇_d) q̇_d + (Kd + Fv) q̇_d]
+
+    (Fv = the simulator's viscous friction, unknown to the law). Its maximum over the circle, B, is
+    about 5.6 cm here (dominated by Kd |J⁻¹ ṗ_d| / Kp). The measured error must follow e_lag.
+    """
+    c, r, period, start = np.array([0.9, 0.0, 0.5]), 0.2, 2.0, 1.0
+    kp, kd, fv = 1000.0, 25.0, np.array([0.1, 0.1])  # config/scenarios/planar_2r_cartesian_pd.yaml
+    settle = 0.7  # [s] after the circle starts: > 5 time constants of the PD transient (2 M / Kd ~ 0.1 s)
+    res = _run(run_scenario, "planar_2r_cartesian_pd", duration=start + settle + period, overrides={
+        "controller.circle.center": c.tolist(), "controller.circle.radius": r,
+        "controller.circle.period_s": period, "controller.circle.start_s": start})
+    js = res.bag.joint_states()
+    sel = js.t >= start + settle
+    assert js.t[sel].size > 0.95 * period * 1000  # one full turn at 1 kHz
+    from rc2_control.trajectory import circle_reference
+
+    rows = [0, 2]
+    x, xd, xdd = np.zeros(3), np.zeros(3), np.zeros(3)
+    e_meas, e_lag = [], []
+    for t, q in zip(js.t[sel], js.position[sel]):
+        circle_reference(t - start, c, r, period, "xz", x, xd, xdd)
+        e_meas.append((x - model.fk(q)[:3, 3])[rows])
+        q_d = _ik_2r(x)
+        J = model.jacobian(q_d)[rows]
+        qd_d = np.linalg.solve(J, xd[rows])
+        qdd_d = np.linalg.solve(J, xdd[rows] - model.jacobian_dot_qd(q_d, qd_d)[rows])
+        tau = model.inertia(q_d) @ qdd_d + model.coriolis(q_d, qd_d) @ qd_d + (kd + fv) * qd_d
+        e_lag.append(np.linalg.solve(J.T, tau) / kp)
+    err, lag = np.linalg.norm(e_meas, axis=1), np.linalg.norm(e_lag, axis=1)
+    B = lag.max()
+    assert 0.03 < B < 0.1, B  # the prediction itself is the size stated above
+    # The quasi-static prediction neglects the lag's own rate (ė ~ ω |e|, relative size |e| / r ~ 0.28)
+    # and evaluates J at q_d instead of q (relative |e| / L2 ~ 0.09): together < 0.5 of B.
+    LAG_MODEL_TOL = 0.5 * B
+    assert np.linalg.norm(np.array(e_meas) - np.array(e_lag), axis=1).max() < LAG_MODEL_TOL
+    assert err.max() < B + LAG_MODEL_TOL
+    assert err.max() > 0.5 * B  # it really lags as (118) does (the variant (119) stays within ~1 cm)
+    p = np.array([model.fk(q)[:3, 3] for q in js.position[sel]])
+    assert np.ptp(p[:, 0]) > 0.3 and np.ptp(p[:, 2]) > 0.3  # it went round the 0.4 m wide circle
