@@ -446,12 +446,14 @@ def test_reset_and_pause_services(harness) -> None:
     assert not wait_for(lambda: len(h.driver.states) > n_paused + 1, PAUSE_CHECK_S)
     fut = reset.call_async(Trigger.Request())
     assert wait_for(fut.done) and fut.result().success
+    # Still paused: no state can arrive now, so the count is exact. The pending step completes on
+    # resume, then the reset applies before the next publication: state n is the initial state.
+    n = len(h.driver.states)
     fut = pause.call_async(SetBool.Request(data=False))
     assert wait_for(fut.done)
-    n = len(h.driver.states)
     states = h.states_until(n + 3)
     _t, q, qd, _eff = arrays(states)
-    assert any(np.array_equal(q[k], [0.4, 0.0]) and np.array_equal(qd[k], [0.0, 0.0]) for k in range(n - 1, n + 3))
+    assert np.array_equal(q[n], [0.4, 0.0]) and np.array_equal(qd[n], [0.0, 0.0]), (q[n - 1:n + 3], qd[n - 1:n + 3])
     ts = [rosutil.stamp_ns(s.header.stamp) for s in states]
     assert ts == sorted(ts) and len(set(ts)) == len(ts)  # time runs on through the reset
 

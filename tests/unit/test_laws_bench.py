@@ -22,8 +22,10 @@ def test_bench_times_every_law_against_rnea() -> None:
     assert rnea_us > 0
     for name, row in laws.items():
         assert row["us"] > 0, name
-        # the ratio is rounded to 0.1 and the time to 0.01 us
-        assert abs(row["ratio"] - row["us"] / rnea_us) <= 0.05 + 0.005 / rnea_us, name
+        # the ratio (rounded to 0.1) is computed from unrounded times; us and rnea_us are rounded to
+        # 0.01 us, so us / rnea_us may differ from it by 0.005 / rnea + us * 0.005 / rnea^2 more
+        tol = 0.05 + 0.005 / rnea_us + row["us"] * 0.005 / rnea_us**2 + 1e-9
+        assert abs(row["ratio"] - row["us"] / rnea_us) <= tol, name
 
 
 def test_bench_command_prints_json_last(capsys) -> None:
