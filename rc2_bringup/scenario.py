@@ -551,11 +551,17 @@ def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | N
 
 
 def launch_parameters(scenario: Scenario, spec: NodeSpec, n_recorded_subscribers: int) -> dict[str, Any]:
-    """The parameters handed to a node: its own, plus ``robot`` and (sim) ``expected_subscribers``."""
+    """The parameters handed to a node: its own, plus ``robot`` and (sim) ``expected_subscribers``,
+    ``max_time_s`` = duration and ``at_max_time: idle``."""
     params = dict(spec.parameters)
     params.setdefault("robot", scenario.robot)
     if spec.module == "sim" and "expected_subscribers" not in params:
         params["expected_subscribers"] = expected_joint_state_subscribers(scenario) + n_recorded_subscribers
+    if spec.module == "sim" and "max_time_s" not in params:
+        # the sim itself stops at the duration, so a run holds exactly `duration` of sim time even if
+        # the launcher hears /clock late; the launcher then ends the run
+        params["max_time_s"] = float(scenario.duration)
+        params.setdefault("at_max_time", "idle")
     return params
 
 

@@ -101,7 +101,10 @@ class SimParams:
                                                 low=0.0)
     coulomb_friction: tuple[float, ...] = param((), "Coulomb friction Fc per joint [N m] (() = none)", low=0.0)
     gravity: tuple[float, ...] = param((0.0, 0.0, -9.81), "world gravity [m/s^2]")
-    max_time_s: float = param(0.0, "stop (exit 0) when sim time reaches this [s] (0 = unlimited)", low=0.0)
+    max_time_s: float = param(0.0, "stop stepping when sim time reaches this [s] (0 = unlimited)", low=0.0)
+    at_max_time: str = param("exit", "then: exit (status 0) | idle (keep the node up, republish the final /clock "
+                             "until shut down: how rc2 launch ends a run at exactly its duration)",
+                             choices=("exit", "idle"))
     clock_every: int = param(0, "publish /clock every N steps (0 = about 100 Hz: round(rate_hz / 100))", low=0,
                              high=1_000_000)
     obstacles: tuple[str, ...] = param((), "names of static obstacles, each configured under obstacle.<name>.*")
@@ -669,7 +672,11 @@ class SimNode(Node):
             self.update_diagnostics(t_s)
             if p.max_time_s > 0 and t_s >= p.max_time_s - 0.5 * self.dt:
                 self.publish_clock()
-                self.log.info(f"max_time_s {p.max_time_s} reached after {self.sim.k} steps")
+                self.log.info(f"max_time_s {p.max_time_s} reached after {self.sim.k} steps"
+                              + (": idle until shut down" if p.at_max_time == "idle" else ""))
+                while p.at_max_time == "idle" and self._running():
+                    self._stop.wait(0.2)
+                    self.publish_clock()  # for a /clock subscriber that joined late
                 return
             while self._paused and self._running():
                 time.sleep(0.01)

@@ -146,6 +146,14 @@ def test_launch_parameters_add_robot_and_expected_subscribers():
     assert p["expected_subscribers"] == 5 and p["robot"] == "pendulum"
 
 
+def test_launch_parameters_make_the_sim_stop_at_the_duration():
+    sc = parse(with_())
+    p = launch_parameters(sc, sc.node("sim"), n_recorded_subscribers=1)
+    assert p["max_time_s"] == sc.duration and p["at_max_time"] == "idle"
+    explicit = parse(with_(nodes=[{"module": "sim", "parameters": {"max_time_s": 0.5}}]))
+    assert launch_parameters(explicit, explicit.nodes[0], 1)["max_time_s"] == 0.5
+
+
 def test_params_file_is_ros2_format():
     text = params_file_text("/**", {"rate_hz": 500.0, "initial_position": [0.0, 1.0], "law": "pd"})
     assert yaml.safe_load(text) == {"/**": {"ros__parameters": {"rate_hz": 500.0, "initial_position": [0.0, 1.0],
