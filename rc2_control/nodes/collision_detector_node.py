@@ -48,6 +48,7 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from rc2_bringup import rosutil
+from rc2_control.believed import BelievedModelParams, believed_model
 from rc2_control.collision import (
     CollisionDetector,
     default_contact_points,
@@ -56,7 +57,6 @@ from rc2_control.collision import (
     point_jacobian,
 )
 from rc2_control.friction import Friction
-from rc2_control.model import RobotModel
 from rc2_control.params import param
 from rc2_control.residual import SCHEMES, MomentumResidual
 from rc2_control.robots import load_robot_spec
@@ -98,13 +98,9 @@ class CollisionDetectorParams:
 
 
 @dataclass(frozen=True)
-class DetectorModelParams:
-    """The model the residual believes (``model.*``; same names as the controller's)."""
+class DetectorModelParams(BelievedModelParams):
+    """The model the residual believes (``model.*``: the controller's names, plus Coulomb friction)."""
 
-    mass_scale: tuple[float, ...] = param((1.0,), "believed mass scale: one factor or one per link", low=1e-6)
-    payload_mass: float = param(0.0, "believed payload at the end-effector frame [kg]", low=0.0)
-    viscous_friction: tuple[float, ...] = param((), "believed viscous friction per joint (() = robot YAML)",
-                                                low=0.0)
     coulomb_friction: tuple[float, ...] = param((), "believed Coulomb friction per joint (() = none)", low=0.0)
 
 
@@ -159,12 +155,7 @@ class CollisionDetectorNode(Node):
     def _build(self) -> None:
         p, mp = self.p, self.mp
         spec = load_robot_spec(p.robot) if not p.robot.endswith(".urdf") else None
-        model = RobotModel.from_robot(p.robot)
-        scale = mp.mass_scale
-        if len(scale) != 1 or scale[0] != 1.0:
-            model = model.with_mass_scale(scale[0] if len(scale) == 1 else scale)
-        if mp.payload_mass > 0:
-            model = model.with_payload(mp.payload_mass)
+        model = believed_model(p.robot, mp)
         self.model = model
         n = model.nv
         self.n = n

@@ -32,8 +32,8 @@ from std_msgs.msg import Bool, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from rc2_bringup import rosutil
+from rc2_control.believed import BelievedModelParams, believed_model
 from rc2_control.laws import LAWS, Law, Reference, clamp, make_law
-from rc2_control.model import RobotModel
 from rc2_control.params import param
 from rc2_control.robots import load_robot_spec
 from rc2_control.trajectory import (
@@ -68,14 +68,7 @@ class ControllerParams:
     publish_reference: bool = param(True, "publish controller/reference every step")
 
 
-@dataclass(frozen=True)
-class ModelParams:
-    """The model the controller believes (``model.*``)."""
-
-    mass_scale: tuple[float, ...] = param((1.0,), "believed mass scale: one factor or one per link", low=1e-6)
-    payload_mass: float = param(0.0, "believed payload at the end-effector frame [kg]", low=0.0)
-    viscous_friction: tuple[float, ...] = param((), "believed viscous friction per joint (() = robot YAML)",
-                                                low=0.0)
+ModelParams = BelievedModelParams  # the model the controller believes (``model.*``)
 
 
 @dataclass(frozen=True)
@@ -102,17 +95,6 @@ class CircleParams:
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": ControllerParams, "model.": ModelParams, "setpoint.": SetpointParams, "circle.": CircleParams,
 }
-
-
-def believed_model(robot: str, p: ModelParams) -> RobotModel:
-    """RobotModel.from_robot(robot).with_mass_scale(...).with_payload(...)."""
-    model = RobotModel.from_robot(robot)
-    scale = p.mass_scale
-    if len(scale) != 1 or scale[0] != 1.0:
-        model = model.with_mass_scale(scale[0] if len(scale) == 1 else scale)
-    if p.payload_mass > 0:
-        model = model.with_payload(p.payload_mass)
-    return model
 
 
 class ControllerNode(Node):
