@@ -2,8 +2,8 @@
 
 The states come from a semi-implicit Euler integration of RobotModel.forward_dynamics (the
 simulator's scheme), so the node's residual must equal the pure MomentumResidual sample by sample.
-Private rclpy context, executor in a thread, every wait bounded. ROS_DOMAIN_ID 45 (collision range
-45-49), localhost discovery.
+Private rclpy context, executor in a thread, every wait bounded. ROS_DOMAIN_ID 45 or 46 (one per
+pytest-xdist worker; collision range 45-49), localhost discovery.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from rc2_control.nodes.collision_detector_node import CollisionDetectorNode
 from rc2_control.residual import MomentumResidual
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
 
-DOMAIN = domain_id(45, override="RC2_TEST_DOMAIN_COLLISION")
+DOMAIN = domain_id(45, 2, override="RC2_TEST_DOMAIN_COLLISION")  # one per pytest-xdist worker
 use_domain(DOMAIN)
 
 WAIT_S = 10.0  # bound for discovery and for a few hundred messages on a loaded 2-core machine

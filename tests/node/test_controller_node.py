@@ -1,7 +1,8 @@
 """The controller node in-process: lockstep answers, reference topic, bad input, saturation, trajectories.
 
 A private rclpy context with the controller and a small "fake sim" node spinning in an executor
-thread; every wait is bounded. ROS_DOMAIN_ID 30 (control range 30-34), localhost discovery.
+thread; every wait is bounded. ROS_DOMAIN_ID 30 or 31, one per pytest-xdist worker (control range
+30-34), localhost discovery.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from rc2_control.model import RobotModel
 from rc2_control.nodes.controller_node import ControllerNode
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
 
-DOMAIN = domain_id(30, override="RC2_TEST_DOMAIN_CONTROL")
+DOMAIN = domain_id(30, 2, override="RC2_TEST_DOMAIN_CONTROL")  # one per pytest-xdist worker
 use_domain(DOMAIN)
 
 WAIT_S = 10.0  # generous bound for discovery + one reply on a loaded 2-core machine
@@ -233,6 +234,8 @@ def test_each_law_rejects_bad_references_and_saturates(harness, law) -> None:
     pose_pub.publish(pose)
     h.sim.traj_pub.publish(_traj([(1.0, [1.0], [])]))  # one value for two joints
     assert wait_for(lambda: h.ctrl.n_rejected >= before + 3)
+    # the trajectory is checked at the next state: it must have arrived before that state is sent
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
     cmd = h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0])
     assert cmd is not None
     assert wait_for(lambda: h.ctrl.n_rejected >= before + 4)  # the trajectory is checked at the next state

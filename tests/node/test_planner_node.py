@@ -1,7 +1,7 @@
 """The ``trajectory_planner`` node in-process: scripted and topic goals, published messages, refusals.
 
 A private rclpy context with the planner and a listener node in an executor thread; every wait is
-bounded. ROS_DOMAIN_ID 35 (planning range 35-39), localhost discovery.
+bounded. ROS_DOMAIN_ID 35 or 36, one per pytest-xdist worker (planning range 35-39), localhost discovery.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from rc2_planning.nodes.planner_node import PlannerNode, main
 from rc2_planning.timing import Quintic
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
 
-DOMAIN = domain_id(35, override="RC2_TEST_DOMAIN_PLANNING")
+DOMAIN = domain_id(35, 2, override="RC2_TEST_DOMAIN_PLANNING")  # one per pytest-xdist worker
 use_domain(DOMAIN)
 
 WAIT_S = 10.0  # discovery + one plan on a loaded 2-core machine
