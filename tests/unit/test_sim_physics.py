@@ -183,14 +183,20 @@ def test_wrench_time_window() -> None:
 STATIC_BALANCE_TOL = 1e-5
 
 
-@pytest.mark.parametrize(("position", "size"), [((0.9, 0.0, -1.0), (0.2, 0.5, 0.5)),
-                                                 ((0.5, 0.0, -1.9), (0.2, 0.5, 0.2))])
-def test_contact_with_obstacle_is_reported_on_the_touching_link(position, size) -> None:
-    """The rod of a hanging pendulum is pushed into a box: the reported contact wrench holds it still."""
-    box = Obstacle("wall", "box", position, size=size)
+OBSTACLES = [
+    Obstacle("wall", "box", (0.9, 0.0, -1.0), size=(0.2, 0.5, 0.5)),
+    Obstacle("low_wall", "box", (0.5, 0.0, -1.9), size=(0.2, 0.5, 0.2)),
+    Obstacle("ball", "sphere", (0.9, 0.0, -1.0), radius=0.1),
+    Obstacle("post", "cylinder", (0.9, 0.0, -1.0), radius=0.1, length=0.5),  # axis along world z
+]
+
+
+@pytest.mark.parametrize("obstacle", OBSTACLES, ids=[o.name for o in OBSTACLES])
+def test_contact_with_obstacle_is_reported_on_the_touching_link(obstacle: Obstacle) -> None:
+    """The rod of a hanging pendulum is pushed into an obstacle: the reported contact wrench holds it still."""
     model, data = _pin_model("pendulum")
     motor = 60.0
-    with Simulation(load_robot_spec("pendulum").urdf_path, dt=DT, obstacles=[box]) as sim:
+    with Simulation(load_robot_spec("pendulum").urdf_path, dt=DT, obstacles=[obstacle]) as sim:
         sim.reset(np.array([0.0]), np.array([0.0]))
         for _ in range(3000):
             res = sim.step(np.array([motor]))  # pushes the rod towards +x into the wall
