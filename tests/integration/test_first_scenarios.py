@@ -49,10 +49,11 @@ ZERO_EFFORT_TOL = 1e-9
 # Exact gravity compensation is an equilibrium: q moves only by round-off of tau = g(q) against
 # the simulator's gravity (~1e-15 N m per step), far below 1e-6 rad in 5 s.
 STILL_TOL_RAD = 1e-6
-# Mass error: bag vs off-line semi-implicit Euler of the same loop. The two integrators may differ
-# by O(dt) in phase: |qd| dt ~ 5e-4 rad per step at 250 Hz; they agree to 1e-8 rad when both are
-# semi-implicit Euler, so 1e-3 rad still rejects a wrong believed mass (0.33 rad vs 0 exact).
-OFFLINE_TOL_RAD = 1e-3
+# Mass error: bag vs an off-line semi-implicit Euler integration of the same loop (same model, same
+# step, friction from the velocity at the start of the step, as the simulator does). They agree to
+# about 1e-8 rad (round-off accumulated over the run); 1e-6 rad leaves a margin of 100 and still
+# rejects any difference in the scheme (an O(dt) phase error is ~5e-4 rad per step at 250 Hz).
+OFFLINE_TOL_RAD = 1e-6
 # 001 Fig. 5: the arm sinks "slowly": q1 goes down by a clear, not violent, amount in 5 s
 # (off-line: -0.334 rad). Joint 1 must be below -0.1 rad and still moving down at the end.
 SINK_MIN_RAD = 0.1
