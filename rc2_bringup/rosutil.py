@@ -157,6 +157,25 @@ class Throttle:
         return False
 
 
+def report_rejection(log: Any, throttle: Throttle, diag: Diagnostics, key: str, text: str, count: int,
+                     t_s: float = 0.0) -> None:
+    """A rejected message: throttled error log (per ``key``) and a ``/diagnostics`` entry; the node carries on.
+
+    Args:
+        log: the node's logger.
+        throttle: the node's :class:`Throttle` (its per-key counts are shown in the log line).
+        diag: the node's :class:`Diagnostics`.
+        key: kind of rejection (throttling key and diagnostics message).
+        text: what was wrong, for a person.
+        count: the node's total of rejected messages so far.
+        t_s: sim time of the rejection [s].
+    """
+    if throttle(key):
+        log.error(f"{text} (rejected; {throttle.counts[key]} so far)")
+    diag.update(rejected=count, last_rejected=text)
+    diag.set("warn", f"rejected input: {key}", t_s)
+
+
 LEVELS = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR,
           "stale": DiagnosticStatus.STALE}
 

@@ -225,10 +225,7 @@ class ControllerNode(Node):
     def reject(self, key: str, text: str, t_s: float = 0.0) -> None:
         """Throttled error log + diagnostics entry for a rejected message (the node carries on)."""
         self.n_rejected += 1
-        if self.throttle(key):
-            self.log.error(f"{text} (rejected; {self.throttle.counts[key]} so far)")
-        self.diag.update(rejected=self.n_rejected, last_rejected=text)
-        self.diag.set("warn", f"rejected input: {key}", t_s)
+        rosutil.report_rejection(self.log, self.throttle, self.diag, key, text, self.n_rejected, t_s)
 
     def _map_state(self, msg: JointState) -> bool:
         names = tuple(msg.name)
