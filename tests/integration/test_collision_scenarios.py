@@ -233,3 +233,15 @@ def test_planar_3r_free_motion_no_false_alarm(run_scenario) -> None:
                                                         cal_run), factor=1.5, min_threshold=THRESHOLD)
     print(f"thresholds calibrated with a 5 % mass error [N m]: {th}")
     assert np.all(np.abs(r5) < th)
+    # The scenario's second detector believes the 5 % mass error itself (model.mass_scale, remapped
+    # topics, a lockstep participant too): its residual is the off-line one, sample by sample, and
+    # with the thresholds of its YAML (calibrated by `rc2 bench collision`) it never detects.
+    msgs = res.bag.messages("/collision_mass_error/residual")
+    t_node5 = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _ns, m in msgs])
+    r_node5 = np.array([list(m.effort) for _ns, m in msgs])
+    i0 = int(np.argmin(np.abs(js.t - t_node5[0])))
+    assert js.t[i0] == pytest.approx(t_node5[0], abs=1e-9) and len(t_node5) >= len(js.t) - i0 - END_SLACK_SAMPLES
+    SAME_CODE_TOL = 1e-9  # the node runs the same MomentumResidual on the same float64 states
+    np.testing.assert_allclose(r_node5, r5[i0:i0 + len(r_node5)], atol=SAME_CODE_TOL)
+    assert np.max(np.abs(r_node5)) > 100 * NOISE_TOL  # the model error is there ...
+    assert not any(m.data for _ns, m in res.bag.messages("/collision_mass_error/detected"))  # ... and no alarm
