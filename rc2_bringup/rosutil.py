@@ -57,6 +57,15 @@ STATE_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.VOLATILE,
 )
+# Derived streams a bag must hold from their first sample (residual, estimates): like STATE_QOS, and
+# transient-local, so that a recorder that discovers the topic a little late still gets the first
+# samples (up to the depth).
+RECORDED_STREAM_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 # Latched (last value kept for late joiners): /collision/detected, trajectories, goals.
 LATCHED_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,

@@ -42,7 +42,6 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
@@ -64,8 +63,7 @@ from rc2_control.robots import load_robot_spec
 TORQUE_SOURCES = ("applied", "commanded")
 # /collision/residual: reliable and deep like STATE_QOS, and transient-local so that a subscriber that
 # matches late (a recorder discovering topics one by one) still receives the first samples of the run.
-RESIDUAL_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL)  # type: ignore[no-untyped-call]
+RESIDUAL_QOS = rosutil.RECORDED_STREAM_QOS
 
 
 @dataclass(frozen=True)

@@ -186,7 +186,8 @@ class ControllerNode(Node):
         self.estimate_pub = None
         self.estimate_msg = Float64MultiArray()
         if self.law.estimate_vector().size:
-            self.estimate_pub = self.create_publisher(Float64MultiArray, "controller/estimate", rosutil.STATE_QOS)
+            self.estimate_pub = self.create_publisher(Float64MultiArray, "controller/estimate",
+                                                     rosutil.RECORDED_STREAM_QOS)  # a bag holds it from the start
         self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
         self.create_subscription(JointTrajectory, "/joint_trajectory", self.on_trajectory, rosutil.LATCHED_QOS)
         self.create_subscription(MultiDOFJointTrajectory, "/cartesian_trajectory", self.on_cartesian_trajectory,
