@@ -516,6 +516,13 @@ class SimNode(Node):
                                                                    for f in self.sim.faults if f.active(t_s)])
             self.diag.publish(t_s)
 
+    def _count_warning(self, counter: str, text: str, diag_message: str, t_s: float) -> None:
+        """Count an event in ``counts[counter]``, log ``text`` (throttled per counter) and put it in /diagnostics."""
+        self.counts[counter] += 1
+        if self.throttle(counter):
+            self.log.warning(f"{text} ({self.counts[counter]} so far)")
+        self._diag_set("warn", diag_message, t_s, **{counter: self.counts[counter]})
+
     def _diag_set(self, level: str, message: str, t_s: float, **values: Any) -> None:
         """Thread-safe ``Diagnostics.set`` (callbacks run in the executor thread, the loop in the main one)."""
         with self._diag_lock:
@@ -603,25 +610,20 @@ class SimNode(Node):
                     deadline = time.monotonic() + self.p.lockstep_timeout_s
                     continue
                 if time.monotonic() >= deadline:
-                    self.counts["lockstep_timeouts"] += 1
-                    if self.throttle("lockstep"):
-                        self.log.warning(
-                            f"no /joint_commands for the state at t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s "
-                            f"({self.counts['lockstep_timeouts']} timeouts so far): safe behaviour "
-                            f"'{self.p.safe_behaviour}' for this step")
-                    self._diag_set("warn", "lockstep timeout: safe behaviour", t_s,
-                                  lockstep_timeouts=self.counts["lockstep_timeouts"])
+                    self._count_warning(
+                        "lockstep_timeouts",
+                        f"no /joint_commands for the state at t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s: "
+                        f"safe behaviour '{self.p.safe_behaviour}' for this step",
+                        "lockstep timeout: safe behaviour", t_s)
                     with self._diag_lock:
                         self.diag.publish(t_s)  # at most once per lockstep_timeout_s of wall time
                     return self._latest, self.p.safe_behaviour
             if self._peer_ns and not self._wait_peers(deadline):
-                self.counts["lockstep_timeouts"] += 1
                 late = [tp for tp, ns in self._peer_ns.items() if ns < self._expected_ns]
-                if self.throttle("lockstep_peer"):
-                    self.log.warning(f"lockstep peers {late} did not answer t = {t_s:.4f} s within "
-                                     f"{self.p.lockstep_timeout_s} s: stepping on without them")
-                self._diag_set("warn", f"lockstep peer timeout: {late}", t_s,
-                              lockstep_timeouts=self.counts["lockstep_timeouts"])
+                self._count_warning(
+                    "lockstep_timeouts",
+                    f"lockstep peers {late} did not answer t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s: "
+                    "stepping on without them", f"lockstep peer timeout: {late}", t_s)
         with self._lock:
             u = self._latest
             stale = t_s - self._latest_t if self._have_command else t_s
@@ -692,14 +694,10 @@ class SimNode(Node):
                 res = self.sim.step(u, safe)
             effort = res.effort
             if bool(np.any(res.clamped)):
-                self.counts["clamped_steps"] += 1
-                if self.throttle("clamp"):
-                    self.log.warning(
-                        f"command beyond the URDF limits clamped at t = {t_s:.4f} s on "
-                        f"{[nm for nm, c in zip(self.sim.joint_names, res.clamped) if c]} "
-                        f"({self.counts['clamped_steps']} clamped steps so far)")
-                self._diag_set("warn", "command clamped to the URDF limits", t_s,
-                              clamped_steps=self.counts["clamped_steps"])
+                clamped = [nm for nm, c in zip(self.sim.joint_names, res.clamped) if c]
+                self._count_warning("clamped_steps",
+                                    f"command beyond the URDF limits clamped at t = {t_s:.4f} s on {clamped}",
+                                    "command clamped to the URDF limits", t_s)
             if not p.lockstep and p.real_time_factor > 0:
                 target = wall0 + (self.sim.t - t_wall_origin) / p.real_time_factor
                 delay = target - time.monotonic()
