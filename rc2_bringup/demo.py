@@ -22,6 +22,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -47,38 +48,33 @@ def make_plots(bag_dir: Path, out: Path, robot: str, title: str) -> list[Path]:
     potential = np.array([model.potential_energy(q) for q in js.position])
     paths: list[Path] = []
 
+    def finish(fig: Any, ax: Any, path: Path) -> Path:
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        return path
+
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for i, name in enumerate(js.names):
         ax.plot(js.t, js.position[:, i], label=f"{name} (q{i + 1})")
     if robot.startswith("planar"):
         ax.axhline(-math.pi / 2, color="grey", ls="--", lw=0.8, label="hanging: q1 = -pi/2")
     ax.set(xlabel="t [s]", ylabel="joint position [rad]", title=f"{title}: joint positions")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    paths.append(out / "joint_positions.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(finish(fig, ax, out / "joint_positions.png"))
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.plot(js.t, kinetic, label="kinetic T")
     ax.plot(js.t, potential, label="potential U")
     ax.plot(js.t, kinetic + potential, "k", lw=1.5, label="total T + U")
     ax.set(xlabel="t [s]", ylabel="energy [J]", title=f"{title}: energy (RobotModel)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    paths.append(out / "energy.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(finish(fig, ax, out / "energy.png"))
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for i, name in enumerate(js.names):
         ax.plot(js.t, js.effort[:, i], label=name)
     ax.set(xlabel="t [s]", ylabel="applied torque [N m]", title=f"{title}: applied torques")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    paths.append(out / "joint_torques.png")
-    fig.savefig(paths[-1], dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(finish(fig, ax, out / "joint_torques.png"))
     return paths
 
 
