@@ -181,8 +181,9 @@ class ControllerNode(Node):
         self.diag = rosutil.Diagnostics(self, hardware_id=self.model.name)
         self.diag.update(law=self.p.law, command_mode=self.mode, reaction=self.p.reaction)
         self.cmd_pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
-        self.ref_pub = self.create_publisher(JointState, "controller/reference", rosutil.STATE_QOS)
-        self.pose_pub = self.create_publisher(PoseStamped, "controller/ee_pose", 10)
+        # derived streams a bag must hold from their first sample (a recorder may discover them late)
+        self.ref_pub = self.create_publisher(JointState, "controller/reference", rosutil.RECORDED_STREAM_QOS)
+        self.pose_pub = self.create_publisher(PoseStamped, "controller/ee_pose", rosutil.RECORDED_STREAM_QOS)
         self.estimate_pub = None
         self.estimate_msg = Float64MultiArray()
         if self.law.estimate_vector().size:

@@ -113,6 +113,7 @@ def test_computed_torque_error_follows_the_analytic_solution(run_scenario) -> No
     res = _run(run_scenario, "planar_2r_computed_torque")
     t, q_ref, qd_ref, q, qd = _aligned(res.bag)
     assert t.size > 2000
+    assert t[0] == 0.0  # the bag holds the reference from its first sample (transient-local stream)
     e, ed = q_ref - q, qd_ref - qd
     tau = (t - t[0])[:, None]
     w = 10.0
