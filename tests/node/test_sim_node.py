@@ -294,16 +294,24 @@ def test_lockstep_timeout_applies_the_safe_behaviour(harness, behaviour: str) ->
     assert wait_for(lambda: int(h.driver.diag_values().get("lockstep_timeouts", "0")) >= 4)
 
 
+# Free-running is paced by the wall clock, so the one command's round trip must fit in sim time: paced at
+# real time, it has 0.3 s (a loaded machine answers in milliseconds); as fast as possible it would not.
+FREE_RUN_S = 0.5
+CMD_TIMEOUT_S = 0.1
+
+
 def test_command_timeout_in_free_running_mode(harness) -> None:
-    """Free-running: without a valid command for command_timeout_s, the sim brakes."""
-    h = harness({"robot": "planar_2r", "lockstep": False, "real_time_factor": 0.0, "command_timeout_s": 0.02,
-                 "safe_behaviour": "zero_torque", "max_time_s": 0.1},
+    """Free-running: without a valid command for command_timeout_s, the sim applies its safe behaviour."""
+    h = harness({"robot": "planar_2r", "lockstep": False, "real_time_factor": 1.0, "command_timeout_s": CMD_TIMEOUT_S,
+                 "safe_behaviour": "zero_torque", "max_time_s": FREE_RUN_S},
                 lambda k, s: command(s.header.stamp, [30.0, 30.0]) if k == 0 else None)
     assert wait_for(lambda: not h.sim_thread.is_alive()), "max_time_s did not stop the sim"
-    states = h.states_until(101)
+    states = h.states_until(round(FREE_RUN_S / DT) + 1)
     _t, _q, _qd, eff = arrays(states)
+    assert any(np.array_equal(e, [30.0, 30.0]) for e in eff), "the one command was never applied"
     assert np.array_equal(eff[-1], [0.0, 0.0])
-    assert h.sim.counts["safe_steps"] >= 50
+    # at least the last FREE_RUN_S - CMD_TIMEOUT_S - 0.1 s (the command's latest arrival) were safe steps
+    assert h.sim.counts["safe_steps"] >= round((FREE_RUN_S - CMD_TIMEOUT_S - 0.1) / DT)
 
 
 # --- faults, disturbances, camera ------------------------------------------------------------------
