@@ -99,7 +99,7 @@ class GraphMonitor:
         from rclpy.signals import SignalHandlerOptions
         from rosgraph_msgs.msg import Clock
 
-        from rc2_bringup.rosutil import stamp_ns
+        from rc2_core.rosutil import stamp_ns
 
         self._rclpy = rclpy
         self.context = Context()

@@ -42,9 +42,9 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 
-from rc2_bringup import rosutil
 from rc2_bringup.bagio import METADATA_VERSION, typestore
-from rc2_bringup.rosutil import param
+from rc2_core import rosutil
+from rc2_core.rosutil import param
 
 STORAGES = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 

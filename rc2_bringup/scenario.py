@@ -25,8 +25,8 @@ from typing import Any
 
 import yaml
 
-from rc2_control.params import validate_fields
-from rc2_control.robots import RobotConfigError, config_dir, load_robot_spec
+from rc2_core.params import validate_fields
+from rc2_core.robots import RobotConfigError, config_dir, load_robot_spec
 
 # short module names usable in scenarios -> python module implementing the node
 NODE_MODULES: dict[str, str] = {

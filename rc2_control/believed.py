@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from rc2_control.model import RobotModel
-from rc2_control.params import param
+from rc2_core.params import param
 
 
 @dataclass(frozen=True)

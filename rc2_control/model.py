@@ -1,7 +1,7 @@
 """Rigid-body dynamic model of a robot: the one wrapper around Pinocchio in rc2.
 
 A :class:`RobotModel` is built from a robot's URDF (by robot name through
-:func:`rc2_control.robots.load_robot_spec`, or from a URDF path) and speaks the course's names for the
+:func:`rc2_core.robots.load_robot_spec`, or from a URDF path) and speaks the course's names for the
 joint-space dynamics
 
     M(q) qdd + C(q, qd) qd + g(q) = tau                                    (002 eq. (31))
@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from rc2_control.robots import load_robot_spec
+from rc2_core.robots import load_robot_spec
 
 FloatArray = npt.NDArray[np.float64]
 ArrayLike = npt.ArrayLike
@@ -124,7 +124,7 @@ class RobotModel:
         The end-effector frame comes from the robot's YAML (``ee_frame``).
 
         Raises:
-            ValueError: unknown robot (``rc2_control.robots.RobotConfigError``) or bad URDF.
+            ValueError: unknown robot (``rc2_core.robots.RobotConfigError``) or bad URDF.
         """
         robot = str(robot)
         if robot.endswith(".urdf"):

@@ -52,7 +52,7 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Friction model: joint velocities (n,) -> friction torque acting ON the joints (n,), i.e. the torque
 #: added to the actuator torque in the equations of motion (it opposes motion: -F_v qd - F_s sgn(qd)),
-#: e.g. ``rc2_control.friction.Friction(...).torque``; it must be the simulator's (or the robot's) model.
+#: e.g. ``rc2_core.friction.Friction(...).torque``; it must be the simulator's (or the robot's) model.
 FrictionTorque = Callable[[FloatArray], FloatArray]
 
 SCHEMES = ("consistent", "euler")

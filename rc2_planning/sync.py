@@ -21,7 +21,7 @@ from rc2_planning.timing import (
     TimingLaw,
     Trapezoidal,
     as_vector,
-    trapezoidal_min_time,
+    synchronized_trapezoidal,
 )
 
 __all__ = [
@@ -81,30 +81,6 @@ def min_duration(shape: str, q0: ArrayLike, q1: ArrayLike, vmax: ArrayLike | Non
             raise ValueError(f"amax must be > 0 on every joint, got {acc.tolist()}")
         T = max(T, float(np.max(np.sqrt(ca * L / acc))))
     return T
-
-
-def synchronized_trapezoidal(q0: ArrayLike, q1: ArrayLike, vmax: ArrayLike, amax: ArrayLike,
-                             t_start: float = 0.0) -> Trapezoidal:
-    """Minimum-time trapezoidal motion under per-joint limits with every joint ending together.
-
-    Each joint's own minimum time T_i comes from :func:`trapezoidal_min_time`; ``T = max_i T_i``
-    (002 §22.5.5). Joint i then keeps its full ``amax_i`` and cruises at the lower speed
-    ``(amax_i T - sqrt(amax_i^2 T^2 - 4 amax_i L_i)) / 2 <= vmax_i`` so that it finishes at T.
-
-    Raises:
-        ValueError: a limit is not > 0, or nothing moves (T would be 0).
-    """
-    a = as_vector(q0, "q0")
-    n = a.size
-    b = as_vector(q1, "q1", n, broadcast=False)
-    v = as_vector(vmax, "vmax", n)
-    acc = as_vector(amax, "amax", n)
-    L = np.abs(b - a)
-    times = [trapezoidal_min_time(float(L[i]), float(v[i]), float(acc[i]))[0] for i in range(n)]
-    T = max(times)
-    if T <= 0.0:
-        raise ValueError("start and goal coincide on every joint: nothing to plan")
-    return Trapezoidal.from_duration_and_acceleration(a, b, T, acc, t_start)
 
 
 def make_point_to_point(shape: str, q0: ArrayLike, q1: ArrayLike, duration: float,

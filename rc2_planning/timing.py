@@ -34,6 +34,7 @@ __all__ = [
     "TimingLaw",
     "Trapezoidal",
     "as_vector",
+    "synchronized_trapezoidal",
     "trapezoidal_min_time",
 ]
 
@@ -350,10 +351,8 @@ class Trapezoidal(TimingLaw):
         """Minimum-time rest-to-rest profile under per-joint ``vmax``/``amax``, all joints ending together.
 
         The slowest joint sets T (002 §22.5.5); every other joint keeps its full ``amax`` and lowers its
-        cruise speed to finish at T (see :func:`rc2_planning.sync.synchronized_trapezoidal`).
+        cruise speed to finish at T (see :func:`synchronized_trapezoidal`).
         """
-        from rc2_planning.sync import synchronized_trapezoidal
-
         return synchronized_trapezoidal(q0, q1, vmax, amax, t_start=t_start)
 
     @classmethod
@@ -467,3 +466,27 @@ class BangBang(Trapezoidal):
         if T <= 0.0:
             raise ValueError("start and goal coincide: a bang-bang motion needs a nonzero distance")
         return cls(a, q1, T, t_start)
+
+
+def synchronized_trapezoidal(q0: ArrayLike, q1: ArrayLike, vmax: ArrayLike, amax: ArrayLike,
+                             t_start: float = 0.0) -> Trapezoidal:
+    """Minimum-time trapezoidal motion under per-joint limits with every joint ending together.
+
+    Each joint's own minimum time T_i comes from :func:`trapezoidal_min_time`; ``T = max_i T_i``
+    (002 §22.5.5). Joint i then keeps its full ``amax_i`` and cruises at the lower speed
+    ``(amax_i T - sqrt(amax_i^2 T^2 - 4 amax_i L_i)) / 2 <= vmax_i`` so that it finishes at T.
+
+    Raises:
+        ValueError: a limit is not > 0, or nothing moves (T would be 0).
+    """
+    a = as_vector(q0, "q0")
+    n = a.size
+    b = as_vector(q1, "q1", n, broadcast=False)
+    v = as_vector(vmax, "vmax", n)
+    acc = as_vector(amax, "amax", n)
+    L = np.abs(b - a)
+    times = [trapezoidal_min_time(float(L[i]), float(v[i]), float(acc[i]))[0] for i in range(n)]
+    T = max(times)
+    if T <= 0.0:
+        raise ValueError("start and goal coincide on every joint: nothing to plan")
+    return Trapezoidal.from_duration_and_acceleration(a, b, T, acc, t_start)

@@ -11,7 +11,7 @@ the rigid-body model Pinocchio builds from the same URDF:
 - the time step is ``dt``; pybullet's multibody integrator is semi-implicit Euler,
   ``qd_{k+1} = qd_k + dt FD(q_k, qd_k, tau_k)``, ``q_{k+1} = q_k + dt qd_{k+1}``.
 
-Friction is never pybullet's: it is the explicit joint torque of :class:`rc2_control.friction.Friction`,
+Friction is never pybullet's: it is the explicit joint torque of :class:`rc2_core.friction.Friction`,
 ``tau_f = -F_v qd - F_c tanh(qd / v_s)`` (002 eqs. (47)-(49), (174)), evaluated at the velocity at
 the start of the step and added to the actuator torque (the same model a momentum residual uses).
 The reported *applied effort* is the actuator torque after the URDF effort clamp and any actuator
@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING, Friction
+from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim._pybullet import pb
 from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.faults import ActuatorFault

@@ -1,5 +1,5 @@
 # Robot description for rc2: the URDF holds kinematics, inertias and limits; this file adds what a
-# URDF cannot say. Loaded by rc2_control.robots.load_robot_spec (validated there).
+# URDF cannot say. Loaded by rc2_core.robots.load_robot_spec (validated there).
 urdf: diffdrive.urdf
 base: mobile           # free base in the simulator
 command_mode: velocity # wheel speeds [rad/s] (left_wheel_joint, right_wheel_joint)

@@ -1,5 +1,5 @@
 # Robot description for rc2: the URDF holds kinematics, inertias and limits; this file adds what a
-# URDF cannot say. Loaded by rc2_control.robots.load_robot_spec (validated there).
+# URDF cannot say. Loaded by rc2_core.robots.load_robot_spec (validated there).
 urdf: iiwa7.urdf
 base: fixed            # fixed | mobile
 command_mode: torque   # torque | velocity (default; the simulator can override it)

@@ -9,7 +9,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
-      lockstep_peers: [/collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
+      lockstep_peers: [collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
       initial_position: [0.0, 0.0]
       fault: {joint: joint2, type: bias, start_s: 1.5, value: 5.0}
     required: true

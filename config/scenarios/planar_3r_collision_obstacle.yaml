@@ -10,7 +10,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
-      lockstep_peers: [/collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
+      lockstep_peers: [collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
       initial_position: [-0.6, 0.0, 0.0]
       obstacles: [box]
       # 1.3 m from the base at 0.3 rad: only link 3 (1.0-1.5 m from the base when straight) reaches it

@@ -14,7 +14,7 @@ nodes:
     name: sim
     parameters:
       # both detectors are lockstep participants: no sample lost or trailing
-      lockstep_peers: [/collision/residual, /collision_mass_error/residual]
+      lockstep_peers: [collision/residual, collision_mass_error/residual]
       initial_position: [-1.0, 1.2, -1.0]
       lockstep_timeout_s: 20.0   # wall; a loaded machine must not turn into a different experiment
     required: true

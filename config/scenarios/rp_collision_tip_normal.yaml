@@ -12,7 +12,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
-      lockstep_peers: [/collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
+      lockstep_peers: [collision/residual]   # the detector is a lockstep participant: no sample lost or trailing
       initial_position: [0.3, 0.8]
       lockstep_timeout_s: 20.0   # wall; a loaded machine must not turn into a different experiment
       disturbance: {link: link2, force: [0.0, 0.0, 20.0], point: [0.0, 0.0, 0.0], frame: link,

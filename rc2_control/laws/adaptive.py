@@ -25,7 +25,7 @@ import numpy as np
 
 from rc2_control.laws.base import Law, Reference, Vec, register
 from rc2_control.model import RobotModel
-from rc2_control.params import param
+from rc2_core.params import param
 
 
 def slotine_li_regressor(model: RobotModel, q: Vec, qd: Vec, qd_r: Vec, qdd_r: Vec) -> Vec:

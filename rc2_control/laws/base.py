@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from rc2_control.params import validate_fields
+from rc2_core.params import validate_fields
 
 if TYPE_CHECKING:
     from rc2_control.model import RobotModel
@@ -103,7 +103,7 @@ class Law:
     Class attributes:
         name: registry name (set by :func:`register`).
         command_mode: ``"torque"`` or ``"velocity"``.
-        Gains: the frozen gains dataclass (fields made with ``rc2_control.params.param``).
+        Gains: the frozen gains dataclass (fields made with ``rc2_core.params.param``).
         cartesian: True if the law regulates/tracks ``ref.x`` (the node then needs a Cartesian
             reference and publishes ``controller/ee_pose``).
         needs_trajectory: True if the law is a tracking law (it uses qd/qdd of the reference).

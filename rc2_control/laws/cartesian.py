@@ -17,7 +17,7 @@ import numpy as np
 
 from rc2_control.laws.base import Law, Reference, Vec, per_joint, register
 from rc2_control.model import RobotModel
-from rc2_control.params import param
+from rc2_core.params import param
 
 AXES = {"x": 0, "y": 1, "z": 2}
 

@@ -35,7 +35,7 @@ import numpy as np
 from rc2_control import kinematics as kin
 from rc2_control import redundancy as rd
 from rc2_control.laws.base import Law, Reference, Vec, register
-from rc2_control.params import param
+from rc2_core.params import param
 
 if TYPE_CHECKING:
     from rc2_control.model import RobotModel

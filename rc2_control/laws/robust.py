@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from rc2_control.laws.base import Law, Reference, Vec, register
 from rc2_control.model import RobotModel
-from rc2_control.params import param
+from rc2_core.params import param
 
 
 def lyapunov_q(kp: Vec, kd: Vec, p_position: Vec | float = 1.0, p_velocity: float = 1.0) -> NDArray[np.float64]:

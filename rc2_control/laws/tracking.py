@@ -16,7 +16,7 @@ import numpy as np
 
 from rc2_control.laws.base import Law, Reference, Vec, register
 from rc2_control.model import RobotModel
-from rc2_control.params import param
+from rc2_core.params import param
 
 
 @dataclass(frozen=True)

@@ -46,7 +46,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from rc2_bringup import rosutil
 from rc2_control.believed import BelievedModelParams, believed_model
 from rc2_control.collision import (
     CollisionDetector,
@@ -55,10 +54,11 @@ from rc2_control.collision import (
     joint_child_links,
     point_jacobian,
 )
-from rc2_control.friction import Friction
-from rc2_control.params import param
 from rc2_control.residual import SCHEMES, MomentumResidual
-from rc2_control.robots import load_robot_spec
+from rc2_core import rosutil
+from rc2_core.friction import Friction
+from rc2_core.params import param
+from rc2_core.robots import load_robot_spec
 
 TORQUE_SOURCES = ("applied", "commanded")
 # /collision/residual: reliable and deep like STATE_QOS, and transient-local so that a subscriber that
@@ -136,12 +136,12 @@ class CollisionDetectorNode(Node):
         self.diag.update(thresholds=self._fmt(self.detector.thresholds), gain=self._fmt(self.residual.gain),
                          torque_source=self.p.torque_source, scheme=self.p.scheme, isolated_link="",
                          isolated_joint="", detection_time_s="", gaps=0, missing_samples=0)
-        self.res_pub = self.create_publisher(JointState, "/collision/residual", RESIDUAL_QOS)
-        self.det_pub = self.create_publisher(Bool, "/collision/detected", rosutil.LATCHED_QOS)
-        self.wrench_pub = self.create_publisher(WrenchStamped, "/collision/wrench", 10)
-        self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
+        self.res_pub = self.create_publisher(JointState, "collision/residual", RESIDUAL_QOS)
+        self.det_pub = self.create_publisher(Bool, "collision/detected", rosutil.LATCHED_QOS)
+        self.wrench_pub = self.create_publisher(WrenchStamped, "collision/wrench", 10)
+        self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
         if self.p.torque_source == "commanded":
-            self.create_subscription(JointState, "/joint_commands", self.on_command, rosutil.STATE_QOS)
+            self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.STATE_QOS)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.res_msg = JointState()
         self.res_msg.name = list(self.joint_names)

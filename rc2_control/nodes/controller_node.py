@@ -31,11 +31,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from rc2_bringup import rosutil
 from rc2_control.believed import BelievedModelParams, believed_model
 from rc2_control.laws import LAWS, Law, Reference, clamp, make_law
-from rc2_control.params import param
-from rc2_control.robots import load_robot_spec
 from rc2_control.trajectory import (
     Trajectory,
     TrajectoryError,
@@ -44,6 +41,9 @@ from rc2_control.trajectory import (
     per_joint_tolerance,
     violated,
 )
+from rc2_core import rosutil
+from rc2_core.params import param
+from rc2_core.robots import load_robot_spec
 
 REACTIONS = ("none", "hold", "float", "reflex")
 
@@ -180,7 +180,7 @@ class ControllerNode(Node):
         self.log = self.get_logger()  # type: ignore[no-untyped-call]
         self.diag = rosutil.Diagnostics(self, hardware_id=self.model.name)
         self.diag.update(law=self.p.law, command_mode=self.mode, reaction=self.p.reaction)
-        self.cmd_pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
+        self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.STATE_QOS)
         # derived streams a bag must hold from their first sample (a recorder may discover them late)
         self.ref_pub = self.create_publisher(JointState, "controller/reference", rosutil.RECORDED_STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, "controller/ee_pose", rosutil.RECORDED_STREAM_QOS)
@@ -189,14 +189,14 @@ class ControllerNode(Node):
         if self.law.estimate_vector().size:
             self.estimate_pub = self.create_publisher(Float64MultiArray, "controller/estimate",
                                                      rosutil.RECORDED_STREAM_QOS)  # a bag holds it from the start
-        self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
-        self.create_subscription(JointTrajectory, "/joint_trajectory", self.on_trajectory, rosutil.LATCHED_QOS)
-        self.create_subscription(MultiDOFJointTrajectory, "/cartesian_trajectory", self.on_cartesian_trajectory,
+        self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
+        self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, rosutil.LATCHED_QOS)
+        self.create_subscription(MultiDOFJointTrajectory, "cartesian_trajectory", self.on_cartesian_trajectory,
                                  rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "controller/setpoint", self.on_setpoint, 10)
         self.create_subscription(PoseStamped, "controller/pose_setpoint", self.on_pose_setpoint, 10)
-        self.create_subscription(Bool, "/collision/detected", self.on_collision, rosutil.LATCHED_QOS)
-        self.create_subscription(JointState, "/collision/residual", self.on_residual, rosutil.STATE_QOS)
+        self.create_subscription(Bool, "collision/detected", self.on_collision, rosutil.LATCHED_QOS)
+        self.create_subscription(JointState, "collision/residual", self.on_residual, rosutil.STATE_QOS)
         # preallocated messages (the per-step path allocates as little as it can)
         self.cmd = JointState()
         self.cmd.name = self.joint_names

@@ -39,10 +39,10 @@ from trajectory_msgs.msg import (
     MultiDOFJointTrajectoryPoint,
 )
 
-from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
-from rc2_control.params import param
-from rc2_control.robots import load_robot_spec
+from rc2_core import rosutil
+from rc2_core.params import param
+from rc2_core.robots import load_robot_spec
 from rc2_planning.planner import TIMING_LAWS, GoalRejected, Limits, Plan, Planner
 
 CARTESIAN_OUTPUTS = ("cartesian", "joint", "both")
@@ -176,15 +176,15 @@ class PlannerNode(Node):
         self.last_reason = ""
         self.diag = rosutil.Diagnostics(self, hardware_id=self.model.name)
         self.diag.update(timing_law=self.p.timing_law, minimize_time=self.p.minimize_time)
-        self.traj_pub = self.create_publisher(JointTrajectory, "/joint_trajectory", rosutil.LATCHED_QOS)
-        self.cart_pub = self.create_publisher(MultiDOFJointTrajectory, "/cartesian_trajectory", rosutil.LATCHED_QOS)
+        self.traj_pub = self.create_publisher(JointTrajectory, "joint_trajectory", rosutil.LATCHED_QOS)
+        self.cart_pub = self.create_publisher(MultiDOFJointTrajectory, "cartesian_trajectory", rosutil.LATCHED_QOS)
         self.path_pub = self.create_publisher(Path, "planner/path", rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "planner/joint_goal", self.on_joint_goal, 10)
         self.create_subscription(JointTrajectory, "planner/waypoints", self.on_waypoints, 10)
         self.create_subscription(PoseStamped, "planner/cartesian_goal", self.on_cartesian_goal, 10)
         self.scripted_pending = bool(self.gp.position or self.wp.positions)
         if self.start is None:
-            self.create_subscription(JointState, "/joint_states", self.on_joint_states, rosutil.STATE_QOS)
+            self.create_subscription(JointState, "joint_states", self.on_joint_states, rosutil.STATE_QOS)
         if self.scripted_pending and self.start is not None:
             # a scripted goal that cannot be planned is a configuration error: refuse to start
             plan = self._plan_scripted()

@@ -22,16 +22,16 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from rc2_bringup import rosutil
+from rc2_core import rosutil
 
 
 class EchoController(Node):
     def __init__(self, until_s: float) -> None:
         super().__init__("echo_controller")
         self.until_ns = round(until_s * 1e9)
-        self.pub = self.create_publisher(JointState, "/joint_commands", rosutil.STATE_QOS)
+        self.pub = self.create_publisher(JointState, "joint_commands", rosutil.STATE_QOS)
         # no executor: the loop in main() takes states from its own wait set (cheapest round trip)
-        self.sub = self.create_subscription(JointState, "/joint_states", self.on_state, rosutil.STATE_QOS)
+        self.sub = self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
         self.cmd = JointState()
         self.n = 0
         self.first: tuple[float, int] | None = None

@@ -48,9 +48,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import SetBool, Trigger
 
-from rc2_bringup import rosutil
-from rc2_control.params import param
-from rc2_control.robots import load_robot_spec, resolve_urdf
+from rc2_core import rosutil
+from rc2_core.params import param
+from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_sim.camera import PinholeCamera
 from rc2_sim.faults import FAULT_TYPES, ActuatorFault
 from rc2_sim.physics import (
@@ -231,13 +231,13 @@ class SimNode(Node):
                                        "stale_commands": 0, "rejected_wrenches": 0}
         self.last_reject = ""
 
-        self.state_pub = self.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
+        self.state_pub = self.create_publisher(JointState, "joint_states", rosutil.STATE_QOS)
         self.clock_pub = self.create_publisher(Clock, "/clock", rosutil.CLOCK_QOS)
         self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench", rosutil.STATE_QOS)
         # In lockstep the stepping loop takes /joint_commands itself (its own wait set, no executor
         # hop and no thread hand-over per step); free-running, the executor thread delivers them.
         self._direct = self.p.lockstep
-        self.cmd_sub = self.create_subscription(JointState, "/joint_commands", self.on_command, rosutil.STATE_QOS,
+        self.cmd_sub = self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.STATE_QOS,
                                                 callback_group=_LoopOnly() if self._direct else None)
         if self._direct:
             self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self.context.handle)

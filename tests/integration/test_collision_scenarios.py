@@ -225,7 +225,7 @@ def test_planar_3r_free_motion_no_false_alarm(run_scenario) -> None:
     assert np.max(floor_5) > 100 * NOISE_TOL  # the model error is visible: thresholds must be calibrated
     # thresholds calibrated on a DIFFERENT collision-free motion (the benchmark's multi-sine, 10 s on the
     # pybullet core, same 5 % error) still give no detection on this run
-    from rc2_control import bench_collision
+    from rc2_bringup.benchmarks import collision as bench_collision
     from rc2_control.collision import calibrate_thresholds
 
     cal_run = bench_collision.simulate(RobotModel.from_robot("planar_3r"), 10.0)

@@ -22,12 +22,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from rc2_bringup import rosutil
-from rc2_bringup.rosutil import ParameterError
 from rc2_control.collision import point_jacobian
 from rc2_control.model import RobotModel
 from rc2_control.nodes.collision_detector_node import CollisionDetectorNode
 from rc2_control.residual import MomentumResidual
+from rc2_core import rosutil
+from rc2_core.rosutil import ParameterError
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
 
 DOMAIN = domain_id(45, 2, override="RC2_TEST_DOMAIN_COLLISION")  # one per pytest-xdist worker

@@ -19,9 +19,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
 from rc2_control.nodes.controller_node import ControllerNode
+from rc2_core import rosutil
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
 
 DOMAIN = domain_id(30, 2, override="RC2_TEST_DOMAIN_CONTROL")  # one per pytest-xdist worker

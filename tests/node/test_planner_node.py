@@ -21,8 +21,8 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory
 
-from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
+from rc2_core import rosutil
 from rc2_planning.cartesian import quaternion_from_matrix
 from rc2_planning.nodes.planner_node import PlannerNode, main
 from rc2_planning.timing import Quintic

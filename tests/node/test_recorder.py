@@ -29,8 +29,9 @@ from ruamel.yaml import YAML
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from rc2_bringup import bag_cli, rosutil
+from rc2_bringup import bag_cli
 from rc2_bringup.bagio import BagError, open_bag
+from rc2_core import rosutil
 from tests.support import PrivateRos, ros_env, use_domain, waiter
 
 use_domain()  # localhost discovery; each test gives its contexts and processes their own ROS_DOMAIN_ID

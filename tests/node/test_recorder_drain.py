@@ -21,9 +21,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 
-from rc2_bringup import rosutil
 from rc2_bringup.bagio import open_bag
 from rc2_bringup.recorder import RecorderNode, spin_until_signal
+from rc2_core import rosutil
 from tests.support import use_domain, waiter
 
 use_domain()  # localhost discovery; the context below takes ROS_DOMAIN_ID 15 itself

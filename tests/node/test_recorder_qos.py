@@ -9,8 +9,8 @@ from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
-from rc2_bringup import rosutil
 from rc2_bringup.recorder import adapted_qos, default_output, is_hidden, to_rosbags_qos
+from rc2_core import rosutil
 
 BEST_EFFORT = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 

@@ -24,8 +24,8 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from rc2_bringup import rosutil
 from rc2_control.model import RobotModel
+from rc2_core import rosutil
 from rc2_sim.nodes.sim_node import SimNode, spin
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
 

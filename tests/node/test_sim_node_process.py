@@ -18,7 +18,7 @@ import pytest
 import rclpy
 from sensor_msgs.msg import JointState
 
-from rc2_bringup import rosutil
+from rc2_core import rosutil
 from tests.support import PrivateRos, domain_id, ros_env, use_domain, waiter
 
 DOMAIN = domain_id(3, 2)  # one per pytest-xdist worker

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from rc2_bringup.scenario import coerce_parameters, load_scenario
-from rc2_control.robots import config_dir, load_robot_spec
+from rc2_core.robots import config_dir, load_robot_spec
 
 CONFIG = config_dir()
 ALL_YAML = sorted(p for p in CONFIG.rglob("*.yaml") if p.is_file())

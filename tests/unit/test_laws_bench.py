@@ -1,10 +1,10 @@
-"""``rc2 bench control`` (rc2_control.bench): every torque law timed next to Pinocchio's RNEA."""
+"""``rc2 bench control`` (rc2_bringup.benchmarks.control): every torque law timed next to Pinocchio's RNEA."""
 
 from __future__ import annotations
 
 import json
 
-from rc2_control.bench import bench_robot, main
+from rc2_bringup.benchmarks.control import bench_robot, main
 from rc2_control.laws import LAWS
 
 

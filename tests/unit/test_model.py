@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from rc2_control.model import PARAMS_PER_BODY, RobotModel
-from rc2_control.robots import available_robots, load_robot_spec
+from rc2_core.robots import available_robots, load_robot_spec
 
 FIXED_BASE = [r for r in available_robots() if load_robot_spec(r).base == "fixed"]
 N_STATES = 5  # random states per robot and identity: enough to catch a wrong term, cheap

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_control.model import RobotModel
+from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 
 EXACT_TOL = 1e-12  # a handful of flops on O(1) numbers
 

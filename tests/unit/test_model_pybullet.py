@@ -22,7 +22,7 @@ import pybullet as pb
 import pytest
 
 from rc2_control.model import RobotModel
-from rc2_control.robots import available_robots, load_robot_spec
+from rc2_core.robots import available_robots, load_robot_spec
 
 FIXED_BASE = [r for r in available_robots() if load_robot_spec(r).base == "fixed"]
 SEED = 7

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-PURE_PACKAGES = ("rc2_sim", "rc2_control", "rc2_planning", "rc2_vision")
+PURE_PACKAGES = ("rc2_core", "rc2_sim", "rc2_control", "rc2_planning", "rc2_vision")
+NODE_LAYER_FILES = ("rc2_core/rosutil.py",)  # the shared node plumbing: node layer by definition
 FORBIDDEN_TOP = ("rclpy", "matplotlib", "rosidl_runtime_py", "builtin_interfaces", "rosgraph_msgs")
 
 
@@ -20,7 +21,8 @@ def _pure_files() -> list[Path]:
     files = []
     for pkg in PURE_PACKAGES:
         for f in sorted((ROOT / pkg).rglob("*.py")):
-            if "nodes" not in f.relative_to(ROOT).parts:
+            rel = f.relative_to(ROOT)
+            if "nodes" not in rel.parts and rel.as_posix() not in NODE_LAYER_FILES:
                 files.append(f)
     return files
 

@@ -11,9 +11,9 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from rc2_control.friction import Friction
 from rc2_control.model import RobotModel
 from rc2_control.residual import MomentumResidual
+from rc2_core.friction import Friction
 
 DT = 1e-3  # [s] joint-state period of the simulator (1 kHz)
 # A perfect model and the consistent scheme leave only floating-point round-off: residual samples are

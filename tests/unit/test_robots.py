@@ -22,7 +22,7 @@ import pybullet_data
 import pytest
 
 from rc2_control.model import RobotModel
-from rc2_control.robots import available_robots, load_robot_spec
+from rc2_core.robots import available_robots, load_robot_spec
 
 ROBOTS = available_robots()
 EXPECTED_ROBOTS = {"planar_2r", "planar_3r", "rp_planar", "pendulum", "scara", "diffdrive", "iiwa7"}

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from rc2_control.robots import load_robot_spec
+from rc2_core.robots import load_robot_spec
 from rc2_sim.camera import PinholeCamera, pose_matrix, rpy_to_matrix
 from rc2_sim.physics import Obstacle, Simulation
 

@@ -13,9 +13,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rc2_control.friction import DEFAULT_COULOMB_SMOOTHING
-from rc2_control.robots import load_robot_spec
-from rc2_sim.bench import fixed_base_robots
+from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING
+from rc2_core.robots import fixed_base_robots, load_robot_spec
 from rc2_sim.faults import ActuatorFault
 from rc2_sim.physics import VELOCITY_PD_KD_001, VELOCITY_PD_KP_001, ExternalWrench, Obstacle, Simulation
 
@@ -86,7 +85,7 @@ def test_every_fixed_base_robot_is_covered() -> None:
 def test_viscous_and_coulomb_friction_are_explicit_torques() -> None:
     """001 Task 1 free swing with joint friction 0.1 N m s/rad (plus a Coulomb term), 002 eq. (174).
 
-    The oracle writes the friction model out (rc2_control.friction: Coulomb as tanh(qd / v_s)).
+    The oracle writes the friction model out (rc2_core.friction: Coulomb as tanh(qd / v_s)).
     """
     fv, fs, vs = np.array([0.1, 0.1]), np.array([0.05, 0.02]), DEFAULT_COULOMB_SMOOTHING
     with Simulation(load_robot_spec("planar_2r").urdf_path, dt=DT, viscous_friction=(0.1,),

@@ -65,6 +65,11 @@ class RobotSpec:
 _KNOWN_KEYS = {"urdf", "base", "command_mode", "ee_frame", "plane", "viscous_friction"}
 
 
+def fixed_base_robots() -> list[str]:
+    """Robots in config/robots whose YAML says ``base: fixed``."""
+    return [r for r in available_robots() if load_robot_spec(r).base == "fixed"]
+
+
 def resolve_urdf(robot: str) -> Path:
     """Return the URDF path of a robot given by name or by a path to a ``.urdf`` file."""
     if robot.endswith(".urdf"):

@@ -56,7 +56,7 @@ def echo_main() -> int:
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from rc2_bringup.rosutil import STATE_QOS
+    from rc2_core.rosutil import STATE_QOS
 
     rclpy.init()
     node = Node("bench_echo")
@@ -80,12 +80,12 @@ def ping_pong(n_round_trips: int, timeout_s: float) -> float:
     from sensor_msgs.msg import JointState
 
     from rc2_bringup.launch import allocate_domain_id
-    from rc2_bringup.rosutil import STATE_QOS, s_to_stamp, stamp_ns
+    from rc2_core.rosutil import STATE_QOS, s_to_stamp, stamp_ns
 
     domain, fd = allocate_domain_id()
     os.environ["ROS_DOMAIN_ID"] = str(domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    echo = subprocess.Popen([sys.executable, "-m", "rc2_bringup.bench_lockstep", "_echo"], env=_env(domain),
+    echo = subprocess.Popen([sys.executable, "-m", "rc2_bringup.benchmarks.lockstep", "_echo"], env=_env(domain),
                             cwd=ROOT, start_new_session=True)
     rclpy.init()
     node = Node("bench_ping")

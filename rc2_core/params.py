@@ -2,7 +2,7 @@
 
 A node's parameters, and a control law's gains, are one frozen dataclass whose fields are made
 with :func:`param`; :func:`validate_fields` checks them. The node layer
-(``rc2_bringup.rosutil.declare_params``) turns the same metadata into ROS parameter descriptors.
+(``rc2_core.rosutil.declare_params``) turns the same metadata into ROS parameter descriptors.
 """
 
 from __future__ import annotations

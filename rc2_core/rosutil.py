@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from rc2_control.params import param, validate_fields
+from rc2_core.params import param, validate_fields
 
 __all__ = ["param", "validate_fields"]  # re-exported for node modules
 

@@ -27,14 +27,9 @@ from typing import Any
 
 import numpy as np
 
-from rc2_control.robots import available_robots, load_robot_spec
+from rc2_core.robots import fixed_base_robots, load_robot_spec
 from rc2_sim._pybullet import pb
 from rc2_sim.physics import Simulation
-
-
-def fixed_base_robots() -> list[str]:
-    """Robots in config/robots whose YAML says ``base: fixed``."""
-    return [r for r in available_robots() if load_robot_spec(r).base == "fixed"]
 
 
 def bench_pybullet(robot: str, steps: int, dt: float = 1e-3) -> float:
