@@ -60,17 +60,31 @@ def xdist_worker() -> int:
     return int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
 
 
+TEST_DOMAIN_POOL = (101, 232)  # ROS_DOMAIN_IDs for in-process node tests; rc2 launch takes 50-100
+_LOCKED: dict[int, int] = {}  # key -> locked domain id (the lock's fd stays open for the process's life)
+
+
 def domain_id(base: int, span: int = 1, override: str | None = None) -> int:
-    """A ROS_DOMAIN_ID in ``[base, base + span)``: ``base + worker % span``, one per pytest-xdist worker.
+    """A ROS_DOMAIN_ID that no other process on this machine uses while this one runs.
+
+    Each distinct ``base`` (one per test file) gets its own id, locked with ``flock`` in the same
+    lock directory as ``rc2 launch`` (:func:`rc2_bringup.launch.allocate_domain_id`), from
+    :data:`TEST_DOMAIN_POOL`; so test files, pytest-xdist workers, and whole test runs side by side
+    in other checkouts never hear each other's topics.
 
     Args:
-        base: first id of the file's range.
-        span: how many ids of the range the file uses (1: always ``base``).
+        base: the file's key (its historical domain number); the same key gives the same id.
+        span: unused (kept for the callers' readability: the number of ids a file once used).
         override: name of an environment variable which, when set, gives the id instead.
     """
+    del span
     if override is not None and override in os.environ:
         return int(os.environ[override])
-    return base + xdist_worker() % span
+    if base not in _LOCKED:
+        from rc2_bringup.launch import allocate_domain_id
+
+        _LOCKED[base], _fd = allocate_domain_id(TEST_DOMAIN_POOL)  # fd kept open: the lock lives with us
+    return _LOCKED[base]
 
 
 def use_domain(domain: int | None = None) -> None:

@@ -2,7 +2,7 @@
 SIGINT and SIGTERM, QoS matching (best-effort, transient-local), discovery of new topics with ``-a``,
 and SIGKILL + ``rc2 bag reindex`` losing at most about one second.
 
-Each test has its own ROS_DOMAIN_ID in the bag range 10-19 and localhost discovery. Every wait is
+Each test has its own locked ROS_DOMAIN_ID (tests.support.domain_id) and localhost discovery. Every wait is
 bounded; the recorder's progress is read from its /diagnostics (``messages``, ``flushed``,
 ``count <topic>``).
 """
@@ -32,7 +32,7 @@ from std_msgs.msg import String
 from rc2_bringup import bag_cli
 from rc2_bringup.bagio import BagError, open_bag
 from rc2_core import rosutil
-from tests.support import PrivateRos, ros_env, use_domain, waiter
+from tests.support import PrivateRos, domain_id, ros_env, use_domain, waiter
 
 use_domain()  # localhost discovery; each test gives its contexts and processes their own ROS_DOMAIN_ID
 
@@ -135,7 +135,7 @@ def topic_qos(bag_dir: Path) -> dict[str, dict[str, Any]]:
 
 
 def test_sigint_records_exactly_what_was_published(tmp_path: Path, procs: list[Any]) -> None:
-    h = Harness(domain_id=10)
+    h = Harness(domain_id=domain_id(10))
     try:
         js_pub = h.node.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
         latched = h.node.create_publisher(String, "/latched", rosutil.LATCHED_QOS)
@@ -144,7 +144,7 @@ def test_sigint_records_exactly_what_was_published(tmp_path: Path, procs: list[A
         latched.publish(String(data="published before the recorder started"))
 
         bag_dir = tmp_path / "bag"
-        rec = start_recorder(procs, tmp_path, 10, ["-p", f"output:={bag_dir}",
+        rec = start_recorder(procs, tmp_path, domain_id(10), ["-p", f"output:={bag_dir}",
                                                    "-p", "topics:=['/joint_states', '/latched', "
                                                          "'ground_truth/external_wrench']"])
         for pub in (js_pub, latched, wrench_pub):
@@ -213,10 +213,10 @@ def test_sigint_records_exactly_what_was_published(tmp_path: Path, procs: list[A
 
 
 def test_sigterm_rc2_bag_record_all_discovers_new_topics_sqlite3(tmp_path: Path, procs: list[Any]) -> None:
-    h = Harness(domain_id=11)
+    h = Harness(domain_id=domain_id(11))
     try:
         bag_dir = tmp_path / "bag"
-        rec = start_recorder(procs, tmp_path, 11, ["-a", "-s", "sqlite3", "-o", str(bag_dir)], cli=True)
+        rec = start_recorder(procs, tmp_path, domain_id(11), ["-a", "-s", "sqlite3", "-o", str(bag_dir)], cli=True)
         # the recorder is up (it publishes diagnostics at every flush) before the topic exists
         assert wait_for(lambda: h.diag_int("rosbag2_recorder", "messages") >= 0, START_TIMEOUT_S), log_text(tmp_path)
         pub = h.node.create_publisher(JointState, "/late/joint_states", rosutil.STATE_QOS)
@@ -240,10 +240,11 @@ def test_sigterm_rc2_bag_record_all_discovers_new_topics_sqlite3(tmp_path: Path,
             assert_joint_state_equal(got, want, f"[{i}]")
 
 
-@pytest.mark.parametrize(("storage", "domain_id"), [("mcap", 12), ("sqlite3", 13)])
+@pytest.mark.parametrize(("storage", "domain_key"), [("mcap", 12), ("sqlite3", 13)])
 def test_sigkill_loses_at_most_a_second_and_reindex_recovers(tmp_path: Path, procs: list[Any], storage: str,
-                                                              domain_id: int) -> None:
-    h = Harness(domain_id=domain_id)
+                                                              domain_key: int) -> None:
+    domain = domain_id(domain_key)
+    h = Harness(domain_id=domain)
     bag_dir = tmp_path / "bag"
     # a flushed phase, then a stream killed 0.9 s in: phase 1 ends just after a flush (its count is
     # awaited), so the kill comes late in the second flush period of phase 2, near the worst case
@@ -252,7 +253,7 @@ def test_sigkill_loses_at_most_a_second_and_reindex_recovers(tmp_path: Path, pro
     killed_at: list[int] = []
     try:
         pub = h.node.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
-        rec = start_recorder(procs, tmp_path, domain_id, ["-p", f"output:={bag_dir}", "-p", f"storage:={storage}",
+        rec = start_recorder(procs, tmp_path, domain, ["-p", f"output:={bag_dir}", "-p", f"storage:={storage}",
                                                           "-p", "topics:=['/joint_states']"])
         assert wait_for(lambda: pub.get_subscription_count() >= 1, START_TIMEOUT_S), log_text(tmp_path)
         publish_paced(pub, sent[:n1], RATE_HZ)
@@ -281,12 +282,12 @@ def test_sigkill_loses_at_most_a_second_and_reindex_recovers(tmp_path: Path, pro
 
 
 def test_bad_parameters_exit_2_with_one_line(tmp_path: Path, procs: list[Any]) -> None:
-    rec = start_recorder(procs, tmp_path, 14, ["-p", "storage:=zip", "-p", f"output:={tmp_path / 'b'}"])
+    rec = start_recorder(procs, tmp_path, domain_id(14), ["-p", "storage:=zip", "-p", f"output:={tmp_path / 'b'}"])
     assert rec.wait(START_TIMEOUT_S) == 2
     errors = [ln for ln in log_text(tmp_path).splitlines() if ln.startswith("error:")]
     assert len(errors) == 1 and "'storage' = 'zip' is not one of ['mcap', 'sqlite3']" in errors[0]
     assert not (tmp_path / "b").exists()
     (tmp_path / "exists").mkdir()
-    rec = start_recorder(procs, tmp_path, 14, ["-p", f"output:={tmp_path / 'exists'}"])
+    rec = start_recorder(procs, tmp_path, domain_id(14), ["-p", f"output:={tmp_path / 'exists'}"])
     assert rec.wait(START_TIMEOUT_S) == 2
     assert "exists already" in log_text(tmp_path)

@@ -1,7 +1,7 @@
 """The recorder node in-process: on stop it drains what the middleware already received, and a
 SIGINT while spinning ends the loop without a KeyboardInterrupt inside a write.
 
-ROS_DOMAIN_ID 15 (bag range 10-19), localhost discovery, private context, every wait bounded.
+a locked ROS_DOMAIN_ID (tests.support.domain_id), localhost discovery, private context, every wait bounded.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from sensor_msgs.msg import JointState
 from rc2_bringup.bagio import open_bag
 from rc2_bringup.recorder import RecorderNode, spin_until_signal
 from rc2_core import rosutil
-from tests.support import use_domain, waiter
+from tests.support import domain_id, use_domain, waiter
 
-use_domain()  # localhost discovery; the context below takes ROS_DOMAIN_ID 15 itself
+use_domain()  # localhost discovery; the context below takes its locked ROS_DOMAIN_ID itself
 
 WAIT_S = 15.0  # discovery and acknowledgements on a loaded 2-core machine
 N_QUEUED = 800  # below the queue depth (1000): all of them fit in the recorder's reader history
@@ -36,7 +36,7 @@ wait_for = waiter(WAIT_S, period=0.01)
 @pytest.fixture
 def ctx() -> Iterator[Context]:
     context = Context()
-    rclpy.init(context=context, domain_id=15)
+    rclpy.init(context=context, domain_id=domain_id(15))
     yield context
     rclpy.try_shutdown(context=context)  # type: ignore[attr-defined]
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.support import closing_factory, domain_id, ros_env, wait_for, waiter
+from tests.support import TEST_DOMAIN_POOL, closing_factory, domain_id, ros_env, wait_for, waiter
 
 TIMEOUT_S = 0.2  # short enough to keep the test fast, long against the 5 ms polling period
 # A condition that turns true must be seen within a few polling periods; 0.5 s leaves room for a
@@ -65,20 +65,22 @@ def test_waiter_keeps_its_default_timeout_and_takes_another() -> None:
     assert time.monotonic() - t0 >= 2 * TIMEOUT_S
 
 
-@pytest.mark.parametrize(("worker", "expected"), [(None, 3), ("gw0", 3), ("gw1", 4), ("gw2", 3), ("gw7", 4)])
-def test_domain_id_per_worker_stays_in_range(monkeypatch: pytest.MonkeyPatch, worker: str | None,
-                                             expected: int) -> None:
-    if worker is None:
-        monkeypatch.delenv("PYTEST_XDIST_WORKER", raising=False)
-    else:
-        monkeypatch.setenv("PYTEST_XDIST_WORKER", worker)
-    assert domain_id(3, 2) == expected
-    assert domain_id(45) == 45
+def test_domain_id_is_locked_and_distinct_per_key() -> None:
+    """The same key gives the same id, distinct keys distinct ids, each locked against other processes."""
+    from rc2_bringup.launch import domain_lock_dir
+
+    a, b = domain_id(900), domain_id(901)
+    assert a == domain_id(900) and a != b
+    assert TEST_DOMAIN_POOL[0] <= a <= TEST_DOMAIN_POOL[1] and TEST_DOMAIN_POOL[0] <= b <= TEST_DOMAIN_POOL[1]
+    code = (f"import fcntl, os, sys; fd = os.open({str(domain_lock_dir() / f'{a}.lock')!r}, os.O_RDWR)\n"
+            "try:\n    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\nexcept OSError:\n    sys.exit(3)\n")
+    out = subprocess.run([sys.executable, "-c", code], timeout=30)
+    assert out.returncode == 3, "another process could take the test's domain lock"
 
 
 def test_domain_id_override(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("RC2_TEST_DOMAIN_X", raising=False)
-    assert domain_id(30, override="RC2_TEST_DOMAIN_X") == 30
+    assert domain_id(30, override="RC2_TEST_DOMAIN_X") == domain_id(30)
     monkeypatch.setenv("RC2_TEST_DOMAIN_X", "33")
     assert domain_id(30, override="RC2_TEST_DOMAIN_X") == 33
 
