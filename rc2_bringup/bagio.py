@@ -359,8 +359,12 @@ class Bag:
                 raise BagError(f"{self.path}: cannot deserialize '{name}' ({msgtype}): {exc}") from exc
         return self._msgs[name]
 
-    def joint_states(self, topic: str = "/joint_states") -> JointStates:
+    def joint_states(self, topic: str = "/joint_states", repeats: bool = False) -> JointStates:
         """A sensor_msgs/JointState topic as arrays (fast path: about 0.1 s for 60 000 messages).
+
+        A lockstep simulator publishes a state again (same stamp, same content) while it is unanswered, and
+        its participants answer again: such repetitions, which follow their original, are left out unless
+        ``repeats`` is true, so that there is one row per step.
 
         Raises:
             BagError: unknown topic, or not a JointState topic.
@@ -375,6 +379,12 @@ class Bag:
             stamp_ns, (pos, vel, eff), names = fast
         else:
             stamp_ns, (pos, vel, eff), names = self._joint_states_generic(name)
+        if not repeats and stamp_ns.size > 1:
+            keep = np.ones(stamp_ns.size, dtype=bool)
+            keep[1:] = stamp_ns[1:] != stamp_ns[:-1]
+            if not keep.all():
+                stamp_ns, t_recv = stamp_ns[keep], t_recv[keep]
+                pos, vel, eff = pos[keep], vel[keep], eff[keep]
         return JointStates(t=stamp_ns.astype(np.float64) * 1e-9, stamp_ns=stamp_ns,
                            t_receive=t_recv.astype(np.float64) * 1e-9, receive_ns=t_recv,
                            position=pos, velocity=vel, effort=eff, names=names)

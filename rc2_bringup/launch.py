@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import argparse
 import fcntl
+import functools
+import importlib
 import os
 import random
 import shutil
@@ -33,6 +35,7 @@ from typing import Any
 import yaml
 
 from rc2_bringup import procs
+from rc2_bringup.bagcheck import TopicCount, check_lockstep
 from rc2_bringup.scenario import (
     NodeSpec,
     Scenario,
@@ -44,6 +47,8 @@ from rc2_bringup.scenario import (
     module_exists,
     params_file_text,
 )
+from rc2_core.robots import RobotConfigError, load_robot_spec, urdf_joint_names
+from rc2_core.timebase import final_step, final_time_s
 
 T_START = time.monotonic()
 PREFIX = "launch"
@@ -52,6 +57,61 @@ RECORDER_MODULE = "rc2_bringup.recorder"
 PROGRESS_EVERY_WALL_S = 2.0
 POLL_S = 0.02
 GRAPH_GRACE_S = 20.0  # wall s: end at the duration even if some node was never discovered
+RUN_DIR_PREFIX = "rc2-launch-"  # temporary run directories: rc2-launch-PID-XXXX
+
+
+def remove_stale_run_dirs() -> None:
+    """Remove the temporary directories of launchers that died without cleaning up (SIGKILL)."""
+    for d in Path(tempfile.gettempdir()).glob(f"{RUN_DIR_PREFIX}*-*"):
+        pid = d.name.removeprefix(RUN_DIR_PREFIX).split("-", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+        except ProcessLookupError:
+            shutil.rmtree(d, ignore_errors=True)
+        except PermissionError:
+            pass
+
+
+def resolve_topic(name: str, namespace: str, remaps: dict[str, str]) -> str:
+    """Fully qualified name of a node's topic ``name`` in ``namespace``, after the node's remaps."""
+    ns = "/" + namespace.strip("/") if namespace.strip("/") else ""
+    full = name if name.startswith("/") else f"{ns}/{name}"
+    for src, dst in remaps.items():
+        src_full = src if src.startswith("/") else f"{ns}/{src}"
+        if src_full == full:
+            return dst if dst.startswith("/") else f"{ns}/{dst}"
+    return full
+
+
+def check_record_dir(bag_dir: Path) -> None:
+    """The bag directory must not exist and must be creatable; raises ScenarioError (nothing is created)."""
+    if bag_dir.exists():
+        if bag_dir.is_dir() and not any(bag_dir.iterdir()):
+            return  # an empty directory is taken over
+        raise ScenarioError(f"--record {bag_dir}: already exists; choose a new directory")
+    parent = bag_dir.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ScenarioError(f"--record {bag_dir}: {parent} is a file, not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ScenarioError(f"--record {bag_dir}: cannot create it: {parent} is not writable")
+
+
+@dataclass
+class SimPlan:
+    """A simulator of the run: its topics and last step, for the end of the run and the bag check."""
+
+    name: str
+    state_topic: str
+    command_topic: str
+    peer_topics: list[str]
+    clock_topic: str
+    rate_hz: float
+    final_k: int
+    lockstep: bool
 
 
 # --- ROS_DOMAIN_ID pool ---------------------------------------------------------------------------
@@ -90,7 +150,7 @@ def allocate_domain_id(pool: tuple[int, int] = DOMAIN_POOL) -> tuple[int, int]:
 class GraphMonitor:
     """Subscribes ``/clock`` and answers graph questions; spins in a background thread."""
 
-    def __init__(self) -> None:
+    def __init__(self, clock_topics: list[str] | None = None) -> None:
         import rclpy
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
@@ -105,18 +165,20 @@ class GraphMonitor:
         self.context = Context()
         rclpy.init(args=[], context=self.context, signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("_rc2_launch", context=self.context, start_parameter_services=False)
-        self.clock_s: float | None = None
+        self.clocks: dict[str, float] = {}  # latest time per clock topic [sim s]
         self.first_clock: tuple[float, float] | None = None  # (sim s, wall monotonic s) of the first /clock
         self._lock = threading.Lock()
+        self.topics = list(clock_topics or ["/clock"])
 
-        def on_clock(msg: Any) -> None:
+        def on_clock(topic: str, msg: Any) -> None:
             with self._lock:
-                self.clock_s = stamp_ns(msg.clock) * 1e-9
-                if self.first_clock is None:
-                    self.first_clock = (self.clock_s, time.monotonic())
+                self.clocks[topic] = stamp_ns(msg.clock) * 1e-9
+                if self.first_clock is None and topic == self.topics[0]:
+                    self.first_clock = (self.clocks[topic], time.monotonic())
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # matches any publisher
-        self.node.create_subscription(Clock, "/clock", on_clock, qos)
+        for topic in self.topics:
+            self.node.create_subscription(Clock, topic, functools.partial(on_clock, topic), qos)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True, name="graph-monitor")
@@ -130,8 +192,11 @@ class GraphMonitor:
             pass
 
     def sim_time_s(self) -> float | None:
+        """The latest time of the slowest clock (None until every clock topic has been heard)."""
         with self._lock:
-            return self.clock_s
+            if len(self.clocks) < len(self.topics):
+                return None
+            return min(self.clocks.values())
 
     def node_names(self) -> set[str]:
         try:
@@ -185,9 +250,14 @@ class Launcher:
         self.shutting_down = False
         self.interrupts: list[int] = []
         self.domain_fd: int | None = None
-        self.tmpdir = Path(tempfile.mkdtemp(prefix="rc2-launch-"))
+        remove_stale_run_dirs()
+        self.tmpdir = Path(tempfile.mkdtemp(prefix=f"{RUN_DIR_PREFIX}{os.getpid()}-"))
         self.nodes: list[Managed] = []
         self.monitor: GraphMonitor | None = None
+        self.sims: list[SimPlan] = []  # the lockstep simulators: what their bag topics must hold
+        self.t_end: float | None = None  # sim time of the run's last step (None: no simulator, /clock >= duration)
+        self.rtf = ""  # real-time factor text for the summary line
+        self.counts: list[TopicCount] = []
 
     def log(self, text: str) -> None:
         self.sink.line(PREFIX, text)
@@ -195,36 +265,78 @@ class Launcher:
     # -- preparation (no process yet) --
 
     def prepare(self) -> None:
-        """Check everything that can be checked and write the parameter files; raises ScenarioError."""
+        """Check everything that can be checked and write the parameter files; raises ScenarioError.
+
+        Nothing is started and nothing is created outside the run's temporary directory: a scenario that
+        fails here leaves no empty bag directory behind.
+        """
         records = self.bag_dir is not None and self.sc.record is not None
         if records and not module_exists(RECORDER_MODULE):
             raise ScenarioError(f"{self.sc.path}: key 'record': recorder module {RECORDER_MODULE} not found "
                                 "(run with --no-record)")
-        if self.bag_dir is not None and self.bag_dir.exists():
-            if self.bag_dir.is_dir() and not any(self.bag_dir.iterdir()):
-                self.bag_dir.rmdir()
-            else:
-                raise ScenarioError(f"--record {self.bag_dir}: already exists; choose a new directory")
-        n_rec = 1 if records and self.sc.records_topic("/joint_states") else 0
+        if self.bag_dir is not None:
+            check_record_dir(self.bag_dir)
         specs = list(self.sc.nodes)
+        names = [s.fq_name for s in specs]
+        if "/recorder" in names and records:
+            raise ScenarioError(f"{self.sc.path}: key 'nodes': a node is named 'recorder', which the launcher adds")
+        (self.tmpdir / "params").mkdir()
+        plans: dict[str, dict[str, Any]] = {}
+        robots: dict[str, tuple[str, str]] = {}  # namespace -> (node, robot) of the first node there
+        for i, spec in enumerate(specs):
+            warnings: list[str] = []
+            params = coerce_parameters(spec, self.sc.path, warnings=warnings)
+            for w in warnings:
+                self.log(f"warning: {w}")
+            params = launch_parameters(self.sc, NodeSpec(**{**spec.__dict__, "parameters": params}), 0)
+            self._validate_node(i, spec, params, robots)
+            plans[spec.fq_name] = params
+        # the simulators: named participants, the last step, one /clock
+        for spec in specs:
+            if spec.module != "sim":
+                continue
+            params = plans[spec.fq_name]
+            ns = spec.namespace.strip("/")
+            state_topic = resolve_topic("joint_states", ns, spec.remaps)
+            waiters = [n.fq_name for n in specs if n.joint_states_subscriber and n.module != "sim"
+                       and n.namespace.strip("/") == ns]
+            if records and self.sc.records_topic(state_topic):
+                waiters.insert(0, "/recorder")
+            if "expected_nodes" not in spec.parameters:
+                params["expected_nodes"] = waiters
+            if "expected_subscribers" not in spec.parameters:
+                params["expected_subscribers"] = len(params["expected_nodes"])
+            rate = float(params.get("rate_hz", 1000.0))
+            if self.sims:  # one /clock per graph: a further simulator keeps its clock in its namespace
+                params.setdefault("clock_topic", "clock")
+            params["max_time_s"] = final_time_s(float(params["max_time_s"]), rate)
+            clock = str(params.get("clock_topic", "/clock"))
+            self.sims.append(SimPlan(
+                name=spec.fq_name, state_topic=state_topic,
+                command_topic=resolve_topic("joint_commands", ns, spec.remaps),
+                peer_topics=[resolve_topic(t, ns, spec.remaps) for t in params.get("lockstep_peers", [])],
+                clock_topic=clock if clock.startswith("/") else resolve_topic(clock, ns, {}),
+                rate_hz=rate, final_k=final_step(float(params["max_time_s"]), rate),
+                lockstep=bool(params.get("lockstep", True))))
+        if self.sims:
+            self.t_end = max(sp.final_k / sp.rate_hz for sp in self.sims)
         if records:
             assert self.bag_dir is not None
             rec_params: dict[str, Any] = {"output": str(self.bag_dir), "storage": self.sc.storage}
             if self.sc.record:
                 rec_params["topics"] = list(self.sc.record)
+            last = [sp.state_topic for sp in self.sims if self.sc.records_topic(sp.state_topic)]
+            if last:
+                rec_params["subscribe_last"] = last
+            if self.t_end is not None:
+                rec_params["final_stamp_s"] = self.t_end
             specs.insert(0, NodeSpec(module="recorder", name="recorder", parameters=rec_params))
-        names = [s.fq_name for s in specs]
-        if len(set(names)) != len(names):
-            raise ScenarioError(f"{self.sc.path}: key 'nodes': a node is named 'recorder', which the launcher adds")
-        (self.tmpdir / "params").mkdir()
+            plans["/recorder"] = rec_params
         for spec in specs:
-            warnings: list[str] = []
-            params = coerce_parameters(spec, self.sc.path, warnings=warnings)
-            for w in warnings:
-                self.log(f"warning: {w}")
-            if spec.module != "recorder":
-                params = launch_parameters(self.sc, NodeSpec(**{**spec.__dict__, "parameters": params}), n_rec)
-            pfile = self.tmpdir / "params" / f"{spec.name}.yaml"
+            params = {**plans[spec.fq_name], "use_sim_time": True}  # logs and timers follow /clock
+            if spec.module == "recorder":
+                params.pop("use_sim_time")  # its flush and discovery timers are wall timers
+            pfile = self.tmpdir / "params" / f"{spec.fq_name.strip('/').replace('/', '__')}.yaml"
             pfile.write_text(params_file_text("/**", params))
             argv = [sys.executable, "-m", "rc2_bringup.procs", spec.python_module, "--ros-args",
                     "-r", f"__node:={spec.name}"]
@@ -235,6 +347,34 @@ class Launcher:
                 argv += ["-r", f"{src}:={dst}"]
             self.nodes.append(Managed(spec=spec, argv=argv, is_recorder=spec.module == "recorder"))
         (self.tmpdir / "scenario.yaml").write_text(yaml.safe_dump(_scenario_dump(self.sc), sort_keys=False))
+
+    def _validate_node(self, i: int, spec: NodeSpec, params: dict[str, Any],
+                       robots: dict[str, tuple[str, str]]) -> None:
+        """What a node would only find once started: a module without main, another robot, wrong lengths."""
+        where = f"{self.sc.path}: key 'nodes[{i}]"
+        try:
+            mod = importlib.import_module(spec.python_module)
+        except Exception as exc:
+            raise ScenarioError(f"{where}.module': cannot import {spec.python_module}: {exc}") from None
+        if not callable(getattr(mod, "main", None)):
+            raise ScenarioError(f"{where}.module': module {spec.python_module} has no main(argv)")
+        robot = str(params.get("robot", self.sc.robot))
+        ns = spec.namespace.strip("/")
+        if ns in robots and robots[ns][1] != robot:
+            other, theirs = robots[ns]
+            raise ScenarioError(f"{where}.parameters.robot': '{spec.name}' runs robot {robot!r} but '{other}' in "
+                                f"the same namespace runs {theirs!r}: set the robot once, with the scenario's "
+                                "'robot' key (or give each robot its own namespace)")
+        robots.setdefault(ns, (spec.name, robot))
+        validate = getattr(mod, "validate_parameters", None)
+        if not callable(validate):
+            return
+        try:
+            rspec = load_robot_spec(robot) if not robot.endswith(".urdf") else None
+            joints = urdf_joint_names(rspec.urdf_path if rspec else robot)
+            validate(params, joints)
+        except (ValueError, TypeError, RobotConfigError) as exc:
+            raise ScenarioError(f"{where}.parameters' ({spec.name}): {exc}") from None
 
     def _env(self, domain_id: int, recorder: bool) -> dict[str, str]:
         env = dict(os.environ)
@@ -272,7 +412,9 @@ class Launcher:
             self.domain_id, self.domain_fd = allocate_domain_id()
         os.environ["ROS_DOMAIN_ID"] = str(self.domain_id)
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+        if self.bag_dir is not None and self.sc.record is not None:
+            self.bag_dir.parent.mkdir(parents=True, exist_ok=True)
         try:
             return self._run()
         finally:
@@ -291,7 +433,7 @@ class Launcher:
                  f"ROS_DOMAIN_ID={self.domain_id}, {len(self.nodes)} processes"
                  + (f", recording to {self.bag_dir}" if self.bag_dir is not None and sc.record is not None else ""))
         try:  # first, so that its discovery runs while the nodes start
-            self.monitor = GraphMonitor()
+            self.monitor = GraphMonitor([sp.clock_topic for sp in self.sims] or ["/clock"])
         except Exception as exc:
             self.failures.append(f"cannot start the launch monitor: {exc}")
             self.log(f"error: cannot start the launch monitor: {exc}")
@@ -329,14 +471,12 @@ class Launcher:
                     self.log(f"graph ready after {now - T_START:.2f} s: {what}")
             # the run ends at the duration once the graph has been seen ready (a clock may outrun
             # the discovery of the other nodes), or after GRAPH_GRACE_S without it
-            if t_sim is not None and t_sim >= sc.duration - 1e-9 and (
-                    graph_ready or now - t_run > GRAPH_GRACE_S):
+            end = sc.duration - 1e-9 if self.t_end is None else self.t_end - 1e-6  # the last step (timebase)
+            if t_sim is not None and t_sim >= end and (graph_ready or now - t_run > GRAPH_GRACE_S):
                 if not graph_ready:
                     self.log("warning: duration reached before every node was discovered")
-                first = self.monitor.first_clock
-                rtf = "" if first is None or now <= first[1] or t_sim <= first[0] else (
-                    f", {(t_sim - first[0]) / (now - first[1]):.3f}x real time since the first /clock")
-                self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall{rtf}")
+                self._note_rtf(t_sim, now)
+                self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall, {self.rtf}")
                 return self._shutdown(0)
             if now - last_progress >= PROGRESS_EVERY_WALL_S:
                 last_progress = now
@@ -349,29 +489,27 @@ class Launcher:
                 return self._shutdown(1)
             time.sleep(POLL_S)
 
+    def _note_rtf(self, t_sim: float | None, now: float) -> None:
+        first = self.monitor.first_clock if self.monitor is not None else None
+        if t_sim is None or first is None or now <= first[1] or t_sim <= first[0]:
+            self.rtf = "real-time factor n/a (no /clock progress)"
+        else:
+            self.rtf = f"real-time factor {(t_sim - first[0]) / (now - first[1]):.3f}"
+
     def _graph_ready(self, t_sim: float | None) -> tuple[bool, str]:
+        """Every simulator stepping (each publishes its clock only once its named participants are matched),
+        or, with no simulator, every node discovered."""
         assert self.monitor is not None
         expected = {m.spec.fq_name for m in self.nodes if not m.finished}
-        seen = self.monitor.node_names()
-        sims = [m for m in self.nodes if m.spec.module == "sim" and not m.spec.namespace.strip("/")]
-        if sims and t_sim is not None:
-            # the sim publishes /clock only once its own expected subscribers are matched
-            n_seen = len(expected & seen)
-            return True, f"sim stepping (sim time {t_sim:.3f} s), {n_seen}/{len(expected)} nodes discovered"
-        if not expected <= seen:
-            return False, ""
-        what = f"{len(expected)} nodes discovered"
-        if sims:
-            params = yaml.safe_load((self.tmpdir / "params" / f"{sims[0].spec.name}.yaml").read_text())
-            p = params["/**"]["ros__parameters"]
-            n_sub = int(p.get("expected_subscribers", 1))
-            subs = self.monitor.count("/joint_states", publishers=False)
-            pubs = self.monitor.count("/joint_commands", publishers=True)
-            lockstep = bool(p.get("lockstep", True))
-            if t_sim is None and (subs < n_sub or (lockstep and pubs < 1)):
+        n_seen = len(expected & self.monitor.node_names())
+        if self.sims:
+            if t_sim is None:
                 return False, ""
-            what += f", /joint_states {subs} subscribers (expected {n_sub}), /joint_commands {pubs} publishers"
-        return True, what
+            return True, (f"{len(self.sims)} simulator{'s' if len(self.sims) > 1 else ''} stepping (sim time "
+                          f"{t_sim:.3f} s), {n_seen}/{len(expected)} nodes discovered")
+        if n_seen < len(expected):
+            return False, ""
+        return True, f"{len(expected)} nodes discovered"
 
     def _check_exit(self, m: Managed, now: float) -> None:
         if m.child is None or m.finished or m.respawn_at is not None:
@@ -454,15 +592,58 @@ class Launcher:
             self.log(f"process {m.spec.name} (pid {m.child.pid}) exited: {procs.describe_status(code)}")
             if code not in (0, -signal.SIGINT, 130):
                 self.failures.append(f"node '{m.spec.name}' stopped with {procs.describe_status(code)}")
+        counts = ""
+        if self.bag_dir is not None and self.sc.record is not None:
+            if (self.bag_dir / "metadata.yaml").is_file():
+                counts = self._check_bag(completed=status == 0)
+                self.log(f"bag: {self.bag_dir}" + (f": {counts}" if counts else ""))
+            elif self.bag_dir.exists():
+                self.failures.append(f"bag {self.bag_dir} was not finalised (no metadata.yaml; "
+                                     f"try rc2 bag reindex {self.bag_dir})")
+            else:
+                self.log("no bag was created")
         if status == 0 and self.failures:
             status = 1
-        if self.bag_dir is not None and self.sc.record is not None:
-            self.log(f"bag: {self.bag_dir}")
+        if not self.rtf:
+            self._note_rtf(self.monitor.sim_time_s() if self.monitor is not None else None, time.monotonic())
         if status == 0:
-            self.log("clean run: exit status 0")
+            self.log(f"clean run: exit status 0, {self.rtf}")
         else:
-            self.log(f"run failed: exit status {status}" + (": " + "; ".join(self.failures) if self.failures else ""))
+            self.log(f"run failed: exit status {status}, {self.rtf}"
+                     + (": " + "; ".join(self.failures) if self.failures else ""))
         return status
+
+    def _check_bag(self, completed: bool) -> str:
+        """Per-topic step counts of the bag against what a lockstep run must hold; a shortfall fails the run."""
+        from rc2_bringup.bagio import BagError, open_bag
+
+        assert self.bag_dir is not None
+        parts: list[str] = []
+        try:
+            with open_bag(self.bag_dir) as bag:
+                for sp in self.sims:
+                    if not sp.lockstep or not self.sc.records_topic(sp.state_topic):
+                        continue
+                    answers = [t for t in (sp.command_topic, *sp.peer_topics) if self.sc.records_topic(t)]
+                    k = sp.final_k
+                    if not completed:  # an interrupted run: count up to the last state it reached
+                        try:
+                            k = max(0, len(bag.joint_states(sp.state_topic).t) - 1)
+                        except BagError:
+                            k = 0
+                    for c in check_lockstep(bag, sp.state_topic, answers, k, sp.rate_hz):
+                        self.counts.append(c)
+                        parts.append(c.line())
+                        if completed and not c.complete:
+                            self.failures.append(f"bag {self.bag_dir} misses {c.expected - c.got} steps of "
+                                                 f"{c.topic} (first at t = {c.first_missing_s:.6f} s)")
+                others = [f"{t} {n}" for t, (_ty, n) in sorted(bag.topics.items())
+                          if t not in {c.topic for c in self.counts}]
+                if others:
+                    parts.append("messages: " + ", ".join(others))
+        except BagError as exc:
+            self.failures.append(f"bag {self.bag_dir} cannot be read: {exc}")
+        return "; ".join(parts)
 
     def _save_run_files(self) -> None:
         """Keep the resolved scenario and the parameter files beside the bag (``BAG/launch/``)."""
@@ -515,8 +696,7 @@ def main(argv: list[str] | None = None) -> int:
             sink.line(PREFIX, f"note: {sc.path} records nothing (record: none): --record {args.record} ignored")
         if not args.no_record and sc.record is not None:
             bag_dir = Path(args.record) if args.record else default_record_dir(sc)
-            bag_dir = bag_dir.absolute()
-            bag_dir.parent.mkdir(parents=True, exist_ok=True)
+            bag_dir = bag_dir.absolute()  # created by the run, once every check has passed
         launcher = Launcher(sc, bag_dir, sink, wall_timeout_s=args.wall_timeout)
     except ScenarioError as exc:
         sys.stderr.write(f"rc2 launch: error: {exc}\n")

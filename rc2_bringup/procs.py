@@ -179,13 +179,32 @@ def run(argv: Sequence[str]) -> int:
         return 2
     death = os.environ.get(DEATH_SIGNAL_ENV, "SIGKILL")
     _set_parent_death_signal(int(getattr(signal, death, signal.SIGKILL)))
-    module = importlib.import_module(argv[0])
+    # A SIGINT or SIGTERM while the node is still importing (a second or more on a loaded machine) ends
+    # the process quietly with the conventional status, not with a KeyboardInterrupt traceback; the
+    # node's own main() installs its handlers once it runs.
+    stop = {"sig": 0}
+
+    def early(signum: int, _frame: object) -> None:
+        stop["sig"] = signum
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, early) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        module = importlib.import_module(argv[0])
+    except KeyboardInterrupt:
+        return 128 + (stop["sig"] or signal.SIGINT)
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
     main = getattr(module, "main", None)
     if not callable(main):
         sys.stderr.write(f"error: module {argv[0]} has no main(argv)\n")
         return 2
     sys.argv = [argv[0], *argv[1:]]
-    return int(main(list(argv[1:])) or 0)
+    try:
+        return int(main(list(argv[1:])) or 0)
+    except KeyboardInterrupt:  # between rclpy.init and the node's own handlers
+        return 128 + signal.SIGINT
 
 
 if __name__ == "__main__":

@@ -42,6 +42,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 
+from rc2_bringup.bagcheck import header_stamp_ns
 from rc2_bringup.bagio import METADATA_VERSION, typestore
 from rc2_core import rosutil
 from rc2_core.rosutil import param
@@ -65,6 +66,16 @@ class RecorderParams:
                                   low=0.01, high=60.0)
     drain_timeout_s: float = param(3.0, "on stop, keep taking already received messages for at most this [s]",
                                    low=0.0, high=60.0)
+    subscribe_last: tuple[str, ...] = param(("joint_states",), "recorded topics subscribed only once every other "
+                                            "recorded topic that has a publisher is subscribed and matched (() = no "
+                                            "order): a simulator waits for the recorder's subscription to its state "
+                                            "topic before state 0, so no first message of any recorded topic is missed")
+    subscribe_last_grace_s: float = param(20.0, "with a topic list, wait at most this long for every listed topic "
+                                          "to have a publisher before subscribing the subscribe_last topics anyway "
+                                          "[s, wall]", low=0.0, high=3600.0)
+    final_stamp_s: float = param(-1.0, "on stop, drain until each subscribe_last topic has delivered a message "
+                                 "stamped at least this (the run's last step, set by rc2 launch) or drain_timeout_s "
+                                 "passed [s] (< 0 = no such wait)")
 
 
 def default_output(now: datetime.datetime | None = None) -> str:
@@ -127,6 +138,12 @@ class RecorderNode(Node):
         p = self.params
         self.output = Path(p.output or default_output()).absolute()
         self._wanted = {self._resolve(t) for t in p.topics}
+        self._last_topics = {self._resolve(t) for t in p.subscribe_last if t}
+        self._quiet_discoveries = 0  # record-all mode: discoveries in a row that found no new topic
+        self._t0 = time.monotonic()
+        self.last_stamp_ns: dict[str, int] = {}  # latest header stamp seen per subscribe_last topic
+        self.write_errors: dict[str, int] = {}
+        self.exit_status = 0
         self._writer: Writer | None = None
         try:
             writer = Writer(self.output, version=METADATA_VERSION, storage_plugin=STORAGES[p.storage])
@@ -157,11 +174,34 @@ class RecorderNode(Node):
 
     # --- discovery and subscriptions ----------------------------------------------------------
 
+    def _others_ready(self, found: set[str]) -> bool:
+        """Every other recorded topic that has a publisher is subscribed and matched to all its publishers."""
+        if self._wanted:
+            others = self._wanted - self._last_topics - self._bad
+            if time.monotonic() - self._t0 < self.params.subscribe_last_grace_s and not others <= found:
+                return False  # a listed topic has no publisher yet (its node is still starting)
+            pending = [t for t in others if t in found]
+        else:
+            pending = [t for t in found if t not in self._last_topics and t not in self._bad]
+            if self._quiet_discoveries < 2:  # record-all: the set of topics has settled first
+                return False
+        for t in pending:
+            sub = self._subs.get(t)
+            if sub is None or sub.get_publisher_count() < self.count_publishers(t):
+                return False
+        return True
+
     def discover(self) -> None:
         """Subscribe to every wanted topic that now has a publisher and a known type."""
         if self._writer is None:
             return
+        n_before = len(self._subs)
+        published = {t for t, types in self.get_topic_names_and_types() if types and self.count_publishers(t) > 0}
+        candidates = {t for t in published if (not self._wanted or t in self._wanted)
+                      and (self._wanted or self.params.include_hidden or not is_hidden(t))}
         for topic, types in self.get_topic_names_and_types():
+            if topic in self._last_topics and topic not in self._subs and not self._others_ready(candidates):
+                continue  # subscribed last, see RecorderParams.subscribe_last
             if topic in self._subs or topic in self._bad or not types:
                 continue
             if self._wanted and topic not in self._wanted:
@@ -172,6 +212,7 @@ class RecorderNode(Node):
             if not offered:
                 continue  # only subscribers so far: wait until someone publishes
             self._subscribe(topic, types[0], offered)
+        self._quiet_discoveries = self._quiet_discoveries + 1 if len(self._subs) == n_before else 0
 
     def _subscribe(self, topic: str, msgtype: str, offered: list[Any]) -> None:
         assert self._writer is not None
@@ -198,6 +239,16 @@ class RecorderNode(Node):
                                f"{qos.durability.name.lower()})")
 
     def _callback_for(self, topic: str, conn: Any) -> Callable[[bytes], None]:
+        if topic in self._last_topics:
+            self.last_stamp_ns[topic] = -1
+
+            def tracked(data: bytes) -> None:
+                self.write(topic, conn, data, time.time_ns())
+                stamp = header_stamp_ns(data)
+                if stamp > self.last_stamp_ns[topic]:
+                    self.last_stamp_ns[topic] = stamp
+            return tracked
+
         def callback(data: bytes) -> None:
             self.write(topic, conn, data, time.time_ns())
         return callback
@@ -210,9 +261,11 @@ class RecorderNode(Node):
             return
         try:
             self._writer.write(conn, receive_ns, data)
-        except Exception as exc:  # never crash on a message; the bag stays consistent
+        except Exception as exc:  # never crash on a message, but never call the bag complete either
+            self.write_errors[topic] = self.write_errors.get(topic, 0) + 1
             if self._throttle(f"write {topic}"):
-                self.get_logger().error(f"cannot write a message of '{topic}': {exc}")
+                self.get_logger().error(f"cannot write a message of '{topic}' "
+                                        f"({self.write_errors[topic]} lost so far): {exc}")
             return
         self.counts[topic] += 1
         self.written += 1
@@ -252,10 +305,16 @@ class RecorderNode(Node):
         try:
             writer.close()
         except Exception as exc:
-            self.get_logger().error(f"closing {self.output} failed: {exc}")
+            self.get_logger().error(f"closing {self.output} failed: {exc}: the bag is incomplete "
+                                    "(rc2 bag reindex DIR may recover what was flushed)")
+            self.exit_status = 1
             return
         never = sorted(self._wanted - set(self._subs))
         note = f"; never published: {', '.join(never)}" if never else ""
+        if self.write_errors:
+            lost = ", ".join(f"{t}: {n}" for t, n in sorted(self.write_errors.items()))
+            self.get_logger().error(f"bag {self.output} is incomplete: messages that could not be written ({lost})")
+            self.exit_status = 1
         self.get_logger().info(f"bag closed: {self.written} messages on {len(self._subs)} topics in "
                                f"{self.output}{note}")
 
@@ -289,14 +348,17 @@ def spin_until_signal(node: Node, stop: list[int] | None = None) -> None:
             node.destroy_timer(node._flush_timer)
             # Drain until the queues have been idle for DRAIN_IDLE_S (one empty 50 ms spin is not
             # enough on a loaded machine: the executor may simply not have been scheduled yet).
+            # With final_stamp_s, not before the state topic has delivered the run's last step.
             now = time.monotonic()
             deadline, idle_since = now + node.params.drain_timeout_s, now
+            final_ns = round(node.params.final_stamp_s * 1e9) if node.params.final_stamp_s >= 0 else -1
             while time.monotonic() < deadline:
                 before = node.written
                 executor.spin_once(timeout_sec=0.05)
                 if node.written != before:
                     idle_since = time.monotonic()
-                elif time.monotonic() - idle_since >= DRAIN_IDLE_S:
+                elif time.monotonic() - idle_since >= DRAIN_IDLE_S and all(
+                        ns >= final_ns for ns in node.last_stamp_ns.values()):
                     break
     finally:
         executor.remove_node(node)

@@ -129,3 +129,46 @@ def load_robot_spec(name: str) -> RobotSpec:
         viscous_friction=tuple(float(f) for f in friction),
         extra=extra,
     )
+
+
+MOVABLE_JOINT_TYPES = ("revolute", "continuous", "prismatic")
+
+
+def urdf_joint_names(urdf_path: str | os.PathLike[str]) -> list[str]:
+    """Names of the movable joints of a URDF in the order the model and the simulator use.
+
+    Read from the XML alone (no pybullet, no Pinocchio), so that a launcher can check the lengths of
+    per-joint parameters before anything starts. The order is the depth-first order of the kinematic
+    tree from its root, children in file order: for the serial chains of rc2, the file order.
+
+    Raises:
+        RobotConfigError: the file cannot be read or parsed.
+    """
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(urdf_path).getroot()
+    except (OSError, ET.ParseError) as exc:
+        raise RobotConfigError(f"{urdf_path}: cannot read the URDF: {exc}") from exc
+    joints = root.findall("joint")
+    children: dict[str, list[Any]] = {}
+    child_links = set()
+    for j in joints:
+        parent, child = j.find("parent"), j.find("child")
+        if parent is None or child is None:
+            raise RobotConfigError(f"{urdf_path}: joint {j.get('name')!r} lacks a parent or child link")
+        children.setdefault(parent.get("link", ""), []).append(j)
+        child_links.add(child.get("link", ""))
+    roots = [link.get("name", "") for link in root.findall("link") if link.get("name", "") not in child_links]
+    names: list[str] = []
+
+    def visit(link: str) -> None:
+        for j in children.get(link, []):
+            if j.get("type") in MOVABLE_JOINT_TYPES:
+                names.append(str(j.get("name")))
+            child = j.find("child")
+            visit(child.get("link", "") if child is not None else "")
+
+    for r in roots:
+        visit(r)
+    return names

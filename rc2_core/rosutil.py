@@ -42,6 +42,16 @@ def s_to_stamp(t_s: float) -> TimeMsg:
     return msg
 
 
+def fq_node_name(name: str, namespace: str) -> str:
+    """Fully qualified node name from a graph query's (name, namespace): ``/ns/name`` or ``/name``."""
+    return namespace.rstrip("/") + "/" + name
+
+
+def clip_text(text: str, limit: int = 200) -> str:
+    """``text`` cut to ``limit`` characters (for logs and /diagnostics: a 1 MB joint name is not echoed whole)."""
+    return text if len(text) <= limit else f"{text[:limit]}... [{len(text)} characters]"
+
+
 def stamp_ns(stamp: TimeMsg) -> int:
     """builtin_interfaces/Time -> integer nanoseconds (exact; use it to match lockstep stamps)."""
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
@@ -86,8 +96,11 @@ class ParameterError(ValueError):
     """A node parameter is invalid; the message names the node, the parameter and the reason."""
 
 
-def _descriptor(f: dataclasses.Field[Any]) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=str(f.metadata.get("description", "")))
+def _descriptor(f: dataclasses.Field[Any], dynamic_group: bool = False) -> ParameterDescriptor:
+    dynamic = dynamic_group or bool(f.metadata.get("dynamic", False))
+    d = ParameterDescriptor(description=str(f.metadata.get("description", ""))
+                            + (" (changeable at run time)" if dynamic else " (read-only)"),
+                            read_only=not dynamic)
     low, high = f.metadata.get("low"), f.metadata.get("high")
     default = f.default
     if low is not None and high is not None and not isinstance(default, (tuple, list, bool)):
@@ -113,8 +126,11 @@ def _ros_default(value: Any, annotation: Any = "") -> Any:
     return value
 
 
-def declare_params(node: Node, cls: type[Any], prefix: str = "") -> Any:
+def declare_params(node: Node, cls: type[Any], prefix: str = "", dynamic: bool = False) -> Any:
     """Declare every field of the frozen dataclass ``cls`` as a ROS parameter and build it.
+
+    Fields are read-only unless their :func:`param` says ``dynamic``, or ``dynamic`` makes the whole
+    group changeable at run time (the node then applies changes through :func:`watch_params`).
 
     Raises:
         ParameterError: a value has the wrong type or breaks its rule; names node and parameter.
@@ -126,7 +142,7 @@ def declare_params(node: Node, cls: type[Any], prefix: str = "") -> Any:
             raise TypeError(f"parameter field '{f.name}' of {cls.__name__} needs a default")
         default = f.default
         try:
-            node.declare_parameter(name, _ros_default(default, f.type), _descriptor(f))
+            node.declare_parameter(name, _ros_default(default, f.type), _descriptor(f, dynamic))
             try:
                 value = node.get_parameter(name).value
             except ParameterUninitializedException:  # empty-list default and no override
@@ -144,6 +160,46 @@ def declare_params(node: Node, cls: type[Any], prefix: str = "") -> Any:
     except (TypeError, ValueError) as exc:
         raise ParameterError(f"node '{node.get_name()}': invalid parameters: {exc}") from exc
     return obj
+
+
+def watch_params(node: Node, cls: type[Any], prefix: str, current: Callable[[], Any],
+                 apply: Callable[[Any], None]) -> None:
+    """Apply run-time changes of the dynamic fields of the parameter group ``prefix`` after validation.
+
+    A SetParameters request naming fields of this group builds the group's new dataclass from the
+    current one, validates it (:func:`validate_fields`) and calls ``apply(new)``, which may raise
+    ValueError to refuse it (e.g. gains a law rejects); a refusal is the SetParameters result's reason,
+    and nothing changes. Read-only fields are refused by rclpy itself (their descriptors say so).
+    """
+    from rcl_interfaces.msg import SetParametersResult
+
+    names = {prefix + f.name: f for f in dataclasses.fields(cls)}
+
+    def on_set(params: list[Parameter]) -> SetParametersResult:
+        changes: dict[str, Any] = {}
+        for prm in params:
+            f = names.get(prm.name)
+            if f is None:
+                continue
+            value = prm.value
+            if isinstance(f.default, tuple):
+                value = tuple(value) if value is not None else ()
+                if f.default and isinstance(f.default[0], float):
+                    value = tuple(float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value)
+            elif isinstance(f.default, float) and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            changes[f.name] = value
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            new = dataclasses.replace(current(), **changes)
+            validate_fields(new)
+            apply(new)
+        except (TypeError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=clip_text(f"{prefix}{exc}"))
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)
 
 
 # --- diagnostics and throttled logs --------------------------------------------------------------
@@ -179,6 +235,7 @@ def report_rejection(log: Any, throttle: Throttle, diag: Diagnostics, key: str, 
         count: the node's total of rejected messages so far.
         t_s: sim time of the rejection [s].
     """
+    text = clip_text(text)
     if throttle(key):
         log.error(f"{text} (rejected; {throttle.counts[key]} so far)")
     diag.update(rejected=count, last_rejected=text)
@@ -237,12 +294,13 @@ class Diagnostics:
 
 
 def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
-             spin: Callable[[Node], None] | None = None) -> int:
+             spin: Callable[[Node], int | None] | None = None) -> int:
     """Standard node ``main``: init, build, spin, exit cleanly on SIGINT/SIGTERM.
 
     ``make_node`` may raise ParameterError (or another ValueError) for a bad configuration: it is
     printed as one clear line and the process exits with status 2 without a traceback.
-    ``spin`` replaces ``rclpy.spin`` for nodes that run their own loop.
+    ``spin`` replaces ``rclpy.spin`` for nodes that run their own loop; an int it returns is the
+    exit status (a run that could not do its job exits non-zero).
     """
     args = list(sys.argv if argv is None else argv)
     rclpy.init(args=args)
@@ -253,7 +311,8 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
         if spin is None:
             rclpy.spin(node)
         else:
-            spin(node)
+            result = spin(node)
+            status = result if isinstance(result, int) else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:
@@ -270,6 +329,10 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
             close = getattr(node, "close", None)
             if callable(close):
                 close()
+            # a node that could not do its whole job (a recorder that lost messages) says so in its status
+            late = getattr(node, "exit_status", 0)
+            if status == 0 and isinstance(late, int) and late != 0:
+                status = late
             node.destroy_node()
         rclpy.try_shutdown()  # type: ignore[attr-defined]
     return status

@@ -461,8 +461,10 @@ class Simulation:
             ValueError: ``command`` has the wrong size or non-finite entries.
         """
         u = np.asarray(command, dtype=float)
-        if u.shape != (self.n,) or not math.isfinite(float(u @ u)):  # one reduction: NaN/inf anywhere
-            raise ValueError(f"command must be {self.n} finite numbers, got {u.tolist()}")
+        # one reduction catches NaN/inf anywhere; a sum of huge finite values may overflow, so only then
+        # is each element checked (2e154 is a valid, if absurd, command: it is clamped, not fatal)
+        if u.shape != (self.n,) or (not math.isfinite(float(u.sum())) and not np.isfinite(u).all()):
+            raise ValueError(f"command must be {self.n} finite numbers, got {np.array2string(u, threshold=8)}")
         if safe is not None:
             u = self.safe_command(safe)
             tau_mode = self.command_mode != "velocity"

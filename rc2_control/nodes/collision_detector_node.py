@@ -252,7 +252,9 @@ class CollisionDetectorNode(Node):
         ns = rosutil.stamp_ns(msg.header.stamp)
         if self.last_stamp_ns is not None:
             if ns == self.last_stamp_ns:
-                self.reject("state_repeat", f"/joint_states: repeated stamp {t:.6f} s", t)
+                # the simulator asked again (a state or an answer was lost): answer again, integrate nothing
+                if rosutil.stamp_ns(self.res_msg.header.stamp) == ns:
+                    self.res_pub.publish(self.res_msg)
                 return
             if ns < self.last_stamp_ns:
                 self.log.warning(f"/joint_states stamp went back to {t:.6f} s: simulator reset, residual restarts")

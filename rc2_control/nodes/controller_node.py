@@ -54,7 +54,8 @@ class ControllerParams:
 
     robot: str = param("planar_2r", "robot name in config/robots (or a .urdf path)")
     law: str = param("gravity_compensation", "control law name (rc2_control.laws.LAWS)")
-    wait_for_trajectory: bool = param(False, "answer no state until a trajectory has arrived (deterministic runs)")
+    wait_for_trajectory: bool = param(False, "answer no state until a reference (trajectory or set-point) has "
+                                      "arrived, then answer the waiting state at once (deterministic runs)")
     reaction: str = param("none", "reaction when /collision/detected becomes true", choices=REACTIONS)
     path_tolerance: tuple[float, ...] = param((), "max |q - q_ref| while tracking, per joint [rad] (() or 0 = none)",
                                               low=0.0)
@@ -107,7 +108,7 @@ class ControllerNode(Node):
         self._coerce_overrides(SetpointParams, "setpoint.")
         self.p: ControllerParams = rosutil.declare_params(self, ControllerParams)
         self.mp: ModelParams = rosutil.declare_params(self, ModelParams, "model.")
-        self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.")
+        self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.", dynamic=True)
         self._coerce_overrides(CircleParams, "circle.")
         self.cp: CircleParams = rosutil.declare_params(self, CircleParams, "circle.")
         if self.p.law not in LAWS:
@@ -115,7 +116,7 @@ class ControllerNode(Node):
                 f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
         law_cls = LAWS[self.p.law]
         self._coerce_overrides(law_cls.Gains, "gains.")
-        self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.")
+        self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.", dynamic=True)
         try:
             spec = load_robot_spec(self.p.robot) if not self.p.robot.endswith(".urdf") else None
             self.model = believed_model(self.p.robot, self.mp)
@@ -126,6 +127,7 @@ class ControllerNode(Node):
             if friction.shape != (self.n,):
                 raise ValueError(f"model.viscous_friction: expected {self.n} values, got {len(fv)}")
             self.law.set_friction(friction)
+            self.law_friction = friction
             self.path_tol = per_joint_tolerance(self.p.path_tolerance, self.n, "path_tolerance")
             self.goal_tol = per_joint_tolerance(self.p.goal_tolerance, self.n, "goal_tolerance")
             hold_gains = LAWS["pd_gravity"].Gains(kp=self.p.hold_kp, kd=self.p.hold_kd)
@@ -163,7 +165,9 @@ class ControllerNode(Node):
         self.initialised = False
         self.traj: Trajectory | None = None
         self.traj_pending: tuple[str, Any] | None = None
-        self._unanswered: JointState | None = None  # (msg kind, msg) waiting for the next state
+        self._unanswered: JointState | None = None  # the state left unanswered until a reference arrives
+        self._got_reference = False  # a set-point or pose set-point has arrived (a trajectory is self.traj)
+        self._answered_ns = -1  # stamp of the last state answered: a repeated state gets the same answer again
         self.cart_traj: Trajectory | None = None
         self.collision = False
         self.residual = np.zeros(self.n)
@@ -180,7 +184,9 @@ class ControllerNode(Node):
         self.log = self.get_logger()  # type: ignore[no-untyped-call]
         self.diag = rosutil.Diagnostics(self, hardware_id=self.model.name)
         self.diag.update(law=self.p.law, command_mode=self.mode, reaction=self.p.reaction)
-        self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.STATE_QOS)
+        # commands are a recorded stream too: transient-local, so that a recorder whose subscription this
+        # publisher matched a little late still gets the first ones (the simulator's reader is volatile)
+        self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.RECORDED_STREAM_QOS)
         # derived streams a bag must hold from their first sample (a recorder may discover them late)
         self.ref_pub = self.create_publisher(JointState, "controller/reference", rosutil.RECORDED_STREAM_QOS)
         self.pose_pub = self.create_publisher(PoseStamped, "controller/ee_pose", rosutil.RECORDED_STREAM_QOS)
@@ -202,8 +208,37 @@ class ControllerNode(Node):
         self.cmd.name = self.joint_names
         self.ref_msg = JointState()
         self.ref_msg.name = self.joint_names
+        rosutil.watch_params(self, law_cls.Gains, "gains.", lambda: self.gains, self._apply_gains)
+        rosutil.watch_params(self, SetpointParams, "setpoint.", lambda: self.sp, self._apply_setpoint)
         self.log.info(
             f"controller: robot {self.model.name}, law {self.p.law} ({self.mode}), reaction {self.p.reaction}")
+
+    # ------------------------------------------------------------------ run-time parameter changes
+    def _apply_gains(self, gains: Any) -> None:
+        """New gains: the law is rebuilt with them (ValueError refuses them; the running law is kept)."""
+        law = make_law(self.p.law, self.model, gains)
+        law.set_friction(self.law_friction)
+        was_active = self.active_law is self.law
+        self.law, self.gains = law, gains
+        if was_active:
+            self.active_law = law
+        self.log.info(f"gains changed at run time: {gains}")
+
+    def _apply_setpoint(self, sp: SetpointParams) -> None:
+        if sp.position and len(sp.position) != self.n:
+            raise ValueError(f"position: expected {self.n} values, got {len(sp.position)}")
+        if sp.pose and len(sp.pose) != 3:
+            raise ValueError(f"pose: expected 3 values (x, y, z), got {len(sp.pose)}")
+        self.sp = sp
+        if sp.position:
+            self.traj = None
+            self.ref.set_joint(np.asarray(sp.position, dtype=float))
+            self._got_reference = True
+        if sp.pose and self.ref.x is not None:
+            self.cart_traj = None
+            self.ref.x[:] = sp.pose
+            self._got_reference = True
+        self._answer_unanswered()
 
     # ------------------------------------------------------------------ helpers
     def _coerce_overrides(self, cls: type, prefix: str) -> None:
@@ -261,10 +296,11 @@ class ControllerNode(Node):
         return True
 
     def _initialise(self, t: float) -> None:
-        q0 = np.asarray(self.sp.position, dtype=float) if self.sp.position else self.q.copy()
-        self.ref.set_joint(q0)
-        if self.ref.x is not None:
-            self.ref.x[:] = self.sp.pose if self.sp.pose else self.model.fk(self.q)[:3, 3]
+        if not self._got_reference:  # a set-point that came before the first state is kept
+            q0 = np.asarray(self.sp.position, dtype=float) if self.sp.position else self.q.copy()
+            self.ref.set_joint(q0)
+            if self.ref.x is not None:
+                self.ref.x[:] = self.sp.pose if self.sp.pose else self.model.fk(self.q)[:3, 3]
         self.initialised = True
         self.state = "running"
         self.diag.set("ok", "running", t)
@@ -297,7 +333,13 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ callbacks
     def on_state(self, msg: JointState) -> None:
-        t = rosutil.stamp_to_s(msg.header.stamp)
+        ns = rosutil.stamp_ns(msg.header.stamp)
+        if ns == self._answered_ns:
+            # the simulator asked again (its state or our answer was lost in a discovery race): the same
+            # answer again, the law is not stepped twice (no integrator integrates one state twice)
+            self.cmd_pub.publish(self.cmd)
+            return
+        t = ns * 1e-9
         if not self._map_state(msg):
             return
         if not self.initialised:
@@ -306,7 +348,8 @@ class ControllerNode(Node):
             kind, tmsg = self.traj_pending
             self.traj_pending = None
             self._start_trajectory(kind, tmsg, t)
-        if self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and self.state == "running":
+        if (self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and not self._got_reference
+                and self.state == "running"):
             self._unanswered = msg  # answered as soon as a trajectory arrives (on_trajectory)
             return
         self._unanswered = None
@@ -345,6 +388,7 @@ class ControllerNode(Node):
         else:
             cmd.velocity = self.u.tolist()
         self.cmd_pub.publish(cmd)
+        self._answered_ns = ns
         self.n_answered += 1
         if self.p.publish_reference:
             r = self.ref_msg
@@ -445,9 +489,11 @@ class ControllerNode(Node):
             return
         self.traj = None
         self.ref.set_joint(pos[idx])
+        self._got_reference = True
         if self.state in ("aborted", "holding"):
             self.active_law = self.law
             self.state = "running"
+        self._answer_unanswered()  # a controller waiting for a reference takes a set-point as one
 
     def on_pose_setpoint(self, msg: PoseStamped) -> None:
         p = msg.pose.position
@@ -461,6 +507,8 @@ class ControllerNode(Node):
         self.ref.x[:] = x
         self.ref.xd.fill(0.0)
         self.ref.xdd.fill(0.0)
+        self._got_reference = True
+        self._answer_unanswered()
 
     def on_collision(self, msg: Bool) -> None:
         detected = bool(msg.data)
@@ -563,6 +611,37 @@ def _rot_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
     v[j] = (R[j, i] + R[i, j]) / s
     v[k] = (R[k, i] + R[i, k]) / s
     return (R[k, j] - R[j, k]) / s, v[0], v[1], v[2]
+
+
+def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
+    """Build what the node builds from its parameters, without ROS, so the launcher fails before anything starts.
+
+    The believed model and the law with its gains are constructed (wrong-length gains, set-points and
+    tolerances raise here as they would in the node).
+
+    Raises:
+        ValueError: naming the parameter and what is wrong.
+    """
+    from rc2_core.params import from_flat
+
+    p: ControllerParams = from_flat(ControllerParams, params)
+    if p.law not in LAWS:
+        raise ValueError(f"'law' = {p.law!r} is not one of {sorted(LAWS)}")
+    mp = from_flat(ModelParams, params, "model.")
+    sp: SetpointParams = from_flat(SetpointParams, params, "setpoint.")
+    gains = from_flat(LAWS[p.law].Gains, params, "gains.")
+    model = believed_model(p.robot, mp)
+    make_law(p.law, model, gains)
+    n = model.nv
+    if sp.position and len(sp.position) != n:
+        raise ValueError(f"'setpoint.position': expected {n} values for the joints {joints}, got {len(sp.position)}")
+    if sp.pose and len(sp.pose) != 3:
+        raise ValueError(f"'setpoint.pose': expected 3 values (x, y, z), got {len(sp.pose)}")
+    per_joint_tolerance(p.path_tolerance, n, "path_tolerance")
+    per_joint_tolerance(p.goal_tolerance, n, "goal_tolerance")
+    for key, v in (("hold_kp", p.hold_kp), ("hold_kd", p.hold_kd)):
+        if len(v) not in (1, n):
+            raise ValueError(f"'{key}' has {len(v)} values for {n} joints (give 1 or {n})")
 
 
 def all_param_classes(law: str) -> list[tuple[str, type]]:

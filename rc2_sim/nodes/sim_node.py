@@ -51,6 +51,7 @@ from std_srvs.srv import SetBool, Trigger
 from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
+from rc2_core.timebase import final_step, nearest_step
 from rc2_sim.camera import PinholeCamera
 from rc2_sim.faults import FAULT_TYPES, ActuatorFault
 from rc2_sim.physics import (
@@ -82,19 +83,32 @@ class SimParams:
     lockstep: bool = param(True, "wait for the command answering each state before stepping")
     lockstep_timeout_s: float = param(5.0, "wall time to wait for a lockstep command before the safe behaviour [s] "
                                       "(generous: a stall of a loaded machine must not change the experiment)",
-                                      low=1e-3, high=3600.0)
+                                      low=1e-3, high=3600.0, dynamic=True)
     expected_subscribers: int = param(1, "/joint_states subscribers to match before step 0", low=0, high=1000)
+    expected_nodes: tuple[str, ...] = param((), "fully qualified names of the nodes whose joint_states subscription "
+                                            "must be discovered and matched before step 0 (rc2 launch names the "
+                                            "recorder, the controller and the detectors: a user's echo does not count)")
+    startup_timeout_s: float = param(60.0, "wall time for the start-up (graph matched and the first state answered) "
+                                     "before the node gives up with an error naming what is missing [s] (0 = wait "
+                                     "forever)", low=0.0, high=86400.0)
+    republish_period_s: float = param(0.1, "while a state is unanswered, publish it again with the same stamp this "
+                                      "often [s, wall] (an answer lost in a discovery race is then asked for again)",
+                                      low=1e-3, high=60.0, dynamic=True)
+    clock_topic: str = param("/clock", "topic of the simulated clock (a second simulator in one graph uses a "
+                             "relative 'clock', so that only one drives /clock)")
+    exclusive: bool = param(True, "refuse to step while another node also publishes this simulator's joint_states "
+                            "or clock topic (two runs sharing a ROS_DOMAIN_ID would drive each other's robots)")
     lockstep_peers: tuple[str, ...] = param((), "further lockstep participants: topics (sensor_msgs/JointState) on "
                                             "which an answer stamped with each state's stamp must also arrive "
                                             "before stepping, e.g. /collision/residual")
     real_time_factor: float = param(1.0, "free-running pace: sim s per wall s (0 = as fast as possible)",
-                                    low=0.0, high=1e6)
-    safe_behaviour: str = param("hold", "on command timeout: hold | zero_torque | brake", choices=SAFE_BEHAVIOURS)
+                                    low=0.0, high=1e6, dynamic=True)
+    safe_behaviour: str = param("hold", "on command timeout: hold | zero_torque | brake", choices=SAFE_BEHAVIOURS, dynamic=True)
     command_timeout_s: float = param(0.5, "sim time without a valid command before the safe behaviour "
-                                     "[s] (0 = never)", low=0.0)
-    hold_kp: float = param(200.0, "hold: tau = g(q) + kp (q_hold - q) - kd qd, kp [N m/rad]", low=0.0)
-    hold_kd: float = param(30.0, "hold: kd [N m s/rad]", low=0.0)
-    brake_damping: float = param(10.0, "brake: tau = -b qd, b [N m s/rad]", low=0.0)
+                                     "[s] (0 = never)", low=0.0, dynamic=True)
+    hold_kp: float = param(200.0, "hold: tau = g(q) + kp (q_hold - q) - kd qd, kp [N m/rad]", low=0.0, dynamic=True)
+    hold_kd: float = param(30.0, "hold: kd [N m s/rad]", low=0.0, dynamic=True)
+    brake_damping: float = param(10.0, "brake: tau = -b qd, b [N m s/rad]", low=0.0, dynamic=True)
     initial_position: tuple[float, ...] = param((), "initial q [rad or m] (() = zeros)")
     initial_velocity: tuple[float, ...] = param((), "initial qd [rad/s or m/s] (() = zeros)")
     viscous_friction: tuple[float, ...] = param((), "viscous friction Fv per joint [N m s/rad] (() = robot YAML)",
@@ -180,6 +194,41 @@ PARAMETER_GROUPS: dict[str, type[Any]] = {
 }
 
 
+PER_JOINT_PARAMETERS = ("initial_position", "initial_velocity", "viscous_friction", "coulomb_friction",
+                        "velocity_pd.kp", "velocity_pd.kd")
+
+
+def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
+    """Checks the launcher runs before anything starts (what would otherwise fail only inside the node).
+
+    Args:
+        params: the node's flat ROS parameters.
+        joints: the robot's movable joints (``rc2_core.robots.urdf_joint_names``).
+
+    Raises:
+        ValueError: naming the parameter and what is wrong.
+    """
+    n = len(joints)
+    for key in PER_JOINT_PARAMETERS:
+        v = params.get(key)
+        if isinstance(v, list) and v and len(v) not in (1, n):
+            raise ValueError(f"'{key}' has {len(v)} values for the {n} joints {joints} (give 1 or {n})")
+    fault = params.get("fault.joint", "")
+    if fault and fault not in joints:
+        raise ValueError(f"'fault.joint' = {fault!r} is not one of the joints {joints}")
+    if params.get("disturbance.link") and len(params.get("disturbance.force", [0.0] * 3)) != 3:
+        raise ValueError("'disturbance.force' needs 3 values (x, y, z)")
+    for key in ("gravity", "camera.xyz", "camera.rpy"):
+        v = params.get(key)
+        if isinstance(v, list) and len(v) != 3:
+            raise ValueError(f"'{key}' needs 3 values, got {len(v)}")
+    for name in params.get("obstacles", []):
+        for field in ("position", "size"):
+            v = params.get(f"obstacle.{name}.{field}")
+            if isinstance(v, list) and len(v) != 3:
+                raise ValueError(f"'obstacle.{name}.{field}' needs 3 values, got {len(v)}")
+
+
 def _darr(values: Any) -> array.array[float]:
     return array.array("d", np.asarray(values, dtype=float).tobytes())
 
@@ -199,6 +248,10 @@ class _LoopOnly(CallbackGroup):
 
 class _Stopped(Exception):
     """The node is shutting down while the loop waits."""
+
+
+class GraphError(RuntimeError):
+    """The run cannot go on: start-up not complete within ``startup_timeout_s``, or another simulator in the graph."""
 
 
 class SimNode(Node):
@@ -228,11 +281,18 @@ class SimNode(Node):
         self.diag = rosutil.Diagnostics(self, hardware_id=f"pybullet:{self.p.robot}")
         self._diag_lock = threading.Lock()
         self.counts: dict[str, int] = {"lockstep_timeouts": 0, "rejected": 0, "clamped_steps": 0, "safe_steps": 0,
-                                       "stale_commands": 0, "rejected_wrenches": 0}
+                                       "stale_commands": 0, "rejected_wrenches": 0, "republished_states": 0,
+                                       "mismatched_stamps": 0, "orphaned_steps": 0}
+        self.exit_status = 0
+        self._t_start = time.monotonic()
+        self._step_ns = round(1e9 / self.p.rate_hz)
+        self._final_k = final_step(self.p.max_time_s, self.p.rate_hz) if self.p.max_time_s > 0 else -1
+        self._answered_once = False  # the start-up handshake: some answer to a state has arrived
+        self._orphaned = False  # lockstep with no command publisher left: safe behaviour at full rate
         self.last_reject = ""
 
         self.state_pub = self.create_publisher(JointState, "joint_states", rosutil.STATE_QOS)
-        self.clock_pub = self.create_publisher(Clock, "/clock", rosutil.CLOCK_QOS)
+        self.clock_pub = self.create_publisher(Clock, self.p.clock_topic, rosutil.CLOCK_QOS)
         self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench", rosutil.STATE_QOS)
         # In lockstep the stepping loop takes /joint_commands itself (its own wait set, no executor
         # hop and no thread hand-over per step); free-running, the executor thread delivers them.
@@ -278,6 +338,7 @@ class SimNode(Node):
         self.state_msg.name = list(self.sim.joint_names)
         self.clock_msg = Clock()
         self.wrench_msg = WrenchStamped()
+        rosutil.watch_params(self, SimParams, "", lambda: self.p, self._apply_params)
         self.log.info(
             f"robot {self.p.robot}: {n} joints {self.sim.joint_names}, mode {self.mode}, {self.p.rate_hz:g} Hz, "
             f"{'lockstep' if self.p.lockstep else f'free-running x{self.p.real_time_factor:g}'}")
@@ -337,6 +398,14 @@ class SimNode(Node):
             raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
         return sim
 
+    def _apply_params(self, new: SimParams) -> None:
+        """Run-time change of the dynamic parameters (validated by rosutil.watch_params)."""
+        with self._lock:
+            self.sim.safety = SafetyGains(new.hold_kp, new.hold_kd, new.brake_damping)
+            self.p = new
+        self.log.info("parameters changed at run time: safe behaviour "
+                      f"'{new.safe_behaviour}', lockstep timeout {new.lockstep_timeout_s:g} s")
+
     def close(self) -> None:
         """Release pybullet and the loop's guard condition (run_node calls it before destroying the node)."""
         self._stop.set()
@@ -350,6 +419,7 @@ class SimNode(Node):
     # --- callbacks (executor thread) ----------------------------------------------------------------
 
     def _reject(self, what: str, t_s: float) -> None:
+        what = rosutil.clip_text(what)
         self.counts["rejected"] += 1
         self.last_reject = what
         if self.throttle("reject"):
@@ -390,12 +460,27 @@ class SimNode(Node):
             raise ValueError(f"non-finite {field} values {u.tolist()}")
         return u
 
+    def _stamp_matches(self, stamp: int) -> bool:
+        """True when ``stamp`` names the current state's step (within half a step, see rc2_core.timebase)."""
+        return 2 * abs(stamp - self._expected_ns) < self._step_ns
+
     def on_command(self, msg: JointState) -> None:
         stamp = rosutil.stamp_ns(msg.header.stamp)
         t_s = self.sim.t
-        if self.p.lockstep and stamp != self._expected_ns:
-            with self._lock:
-                self.counts["stale_commands"] += 1  # e.g. a late answer to a step that already timed out
+        if self.p.lockstep and not self._stamp_matches(stamp):
+            k, err = nearest_step(stamp, self.p.rate_hz)
+            if 2 * abs(err) < self._step_ns and k < self.sim.k:
+                with self._lock:
+                    self.counts["stale_commands"] += 1  # a late or repeated answer to a step already taken
+                return
+            self.counts["mismatched_stamps"] += 1
+            if self.counts["mismatched_stamps"] == 1 or self.throttle("mismatched_stamp"):
+                self.log.error(
+                    f"/joint_commands are stamped {stamp * 1e-9:.9f} s, the state is stamped "
+                    f"{self._expected_ns * 1e-9:.9f} s: a lockstep controller copies the state's header.stamp "
+                    f"({self.counts['mismatched_stamps']} such commands so far)")
+            self._diag_set("warn", "commands stamped for no state", t_s,
+                           mismatched_stamps=self.counts["mismatched_stamps"])
             return
         try:
             u: np.ndarray | None = self.parse_command(msg)
@@ -408,6 +493,7 @@ class SimNode(Node):
                 self._latest_t = t_s
                 self._have_command = True
             if self.p.lockstep:
+                self._answered_once = True
                 self._answered.set()
 
     def on_peer(self, topic: str, msg: JointState) -> None:
@@ -416,7 +502,8 @@ class SimNode(Node):
             self._peer_cond.notify_all()
 
     def _peers_answered(self) -> bool:
-        return all(ns >= self._expected_ns for ns in self._peer_ns.values())
+        half = self._step_ns // 2
+        return all(ns >= self._expected_ns - half for ns in self._peer_ns.values())
 
     def on_wrench(self, msg: WrenchStamped) -> None:
         f, m = msg.wrench.force, msg.wrench.torque
@@ -432,6 +519,7 @@ class SimNode(Node):
             w = ExternalWrench(msg.header.frame_id, force, torque=torque)
             self.sim.link_index(w.link)
         except ValueError as exc:
+            exc = ValueError(rosutil.clip_text(str(exc)))
             self.counts["rejected_wrenches"] += 1
             if self.throttle("wrench"):
                 self.log.error(f"sim/external_wrench rejected: {exc}")
@@ -510,6 +598,7 @@ class SimNode(Node):
         if t_s < self._next_diag_t:
             return
         self._next_diag_t = t_s + 1.0
+        self.check_exclusive()
         with self._diag_lock:
             self.diag.update(t_s=f"{t_s:.6f}", steps=self.sim.k, mode=self.mode, **self.counts,
                              last_reject=self.last_reject, faults=[f"{self.sim.joint_names[f.joint]}:{f.type}"
@@ -533,26 +622,70 @@ class SimNode(Node):
     def _running(self) -> bool:
         return self.context.ok() and not self._stop.is_set()
 
+    def _startup_deadline(self) -> float:
+        return self._t_start + self.p.startup_timeout_s if self.p.startup_timeout_s > 0 else math.inf
+
+    def _graph_missing(self) -> list[str]:
+        """What the start-up still waits for (empty when the graph is ready), for a person to read."""
+        missing: list[str] = []
+        topic = self.state_pub.topic_name
+        subs = self.state_pub.get_subscription_count()
+        if subs < self.p.expected_subscribers:
+            missing.append(f"{self.p.expected_subscribers} {topic} subscribers (have {subs})")
+        if self.p.expected_nodes:
+            readers = {rosutil.fq_node_name(i.node_name, i.node_namespace)
+                       for i in self.get_subscriptions_info_by_topic(topic)}
+            absent = [n for n in self.p.expected_nodes if n not in readers]
+            if absent:
+                missing.append(f"a {topic} subscription of {', '.join(absent)}")
+        # every subscriber the graph knows of is matched by our publisher, so that nothing sent is lost
+        for pub in (self.state_pub, self.clock_pub, self.wrench_pub):
+            known = self.count_subscribers(pub.topic_name)
+            if pub.get_subscription_count() < known:
+                missing.append(f"matching of {pub.topic_name} to its {known} subscribers")
+        if self.p.lockstep and self.cmd_sub.get_publisher_count() < 1:
+            missing.append(f"a {self.cmd_sub.topic_name} publisher (set lockstep:=false to free-run)")
+        missing += [f"a publisher on lockstep peer topic {s.topic_name}" for s in self._peer_subs
+                    if s.get_publisher_count() < 1]
+        return missing
+
+    def check_exclusive(self) -> None:
+        """Stop with an error when another node publishes this simulator's state or clock topic."""
+        if not self.p.exclusive:
+            return
+        for topic in (self.state_pub.topic_name, self.clock_pub.topic_name):
+            if self.count_publishers(topic) > 1:
+                others = sorted({rosutil.fq_node_name(i.node_name, i.node_namespace)
+                                 for i in self.get_publishers_info_by_topic(topic)} - {self.get_fully_qualified_name()})
+                raise GraphError(
+                    f"another node also publishes {topic} ({', '.join(others) or 'unknown'}): two simulators in one "
+                    "ROS graph would drive each other's robots; use another ROS_DOMAIN_ID or a namespace "
+                    "(and clock_topic:=clock for the second simulator), or set exclusive:=false")
+
     def wait_for_graph(self) -> bool:
-        """Block until the expected /joint_states subscribers (and, in lockstep, a command publisher) match."""
-        need_pub = self.p.lockstep
+        """Block until the expected subscribers (and, in lockstep, a command publisher) are matched.
+
+        Raises:
+            GraphError: not ready within ``startup_timeout_s``; names what is missing.
+        """
+        deadline = self._startup_deadline()
         t0 = time.monotonic()
         next_log = t0 + 5.0
         while self._running():
-            subs = self.state_pub.get_subscription_count()
-            pubs = self.cmd_sub.get_publisher_count()
-            peers_missing = [s.topic_name for s in self._peer_subs if s.get_publisher_count() < 1]
-            if subs >= self.p.expected_subscribers and (not need_pub or pubs >= 1) and not peers_missing:
-                self.log.info(f"graph ready ({subs} /joint_states subscribers, {pubs} command "
-                                       f"publishers) after {time.monotonic() - t0:.2f} s")
+            missing = self._graph_missing()
+            if not missing:
+                self.check_exclusive()
+                self.log.info(f"graph ready ({self.state_pub.get_subscription_count()} "
+                              f"{self.state_pub.topic_name} subscribers, {self.cmd_sub.get_publisher_count()} "
+                              f"command publishers) after {time.monotonic() - t0:.2f} s")
                 return True
-            if time.monotonic() > next_log:
+            now = time.monotonic()
+            if now > deadline:
+                raise GraphError(f"start-up timeout ({self.p.startup_timeout_s:g} s): still waiting for "
+                                   + "; ".join(missing))
+            if now > next_log:
                 next_log += 10.0
-                self.log.info(
-                    f"waiting for {self.p.expected_subscribers} /joint_states subscribers (have {subs})"
-                    + (f" and a /joint_commands publisher (have {pubs}); set lockstep:=false to free-run"
-                       if need_pub else "")
-                    + (f"; lockstep peers without a publisher: {peers_missing}" if peers_missing else ""))
+                self.log.info("waiting for " + "; ".join(missing))
             time.sleep(0.005)
         return False
 
@@ -579,8 +712,18 @@ class SimNode(Node):
                 ws.add_guard_condition(self._signal_gc.handle)
                 ws.wait(round(remaining * 1e9))
 
+    def _republish_if_due(self, due: list[float]) -> None:
+        """Publish the unanswered state again (same stamp) once ``due[0]`` has passed: a lost state or answer is
+        asked for again; every participant answers a repeated stamp idempotently."""
+        now = time.monotonic()
+        if now >= due[0]:
+            due[0] = now + self.p.republish_period_s
+            self.state_pub.publish(self.state_msg)
+            self.counts["republished_states"] += 1
+
     def _wait_peers(self, deadline: float) -> bool:
         """Wait (wall deadline) until every lockstep peer has answered the current state."""
+        due = [time.monotonic() + self.p.republish_period_s]
         with self._peer_cond:
             while not self._peers_answered():
                 remaining = deadline - time.monotonic()
@@ -589,27 +732,55 @@ class SimNode(Node):
                 if not self._running():
                     raise _Stopped()
                 self._peer_cond.wait(min(remaining, 0.05))
+                self._republish_if_due(due)
+        return True
+
+    def _no_command_publisher(self, t_s: float) -> bool:
+        """Lockstep with no /joint_commands publisher left (a non-required controller died): True, said once."""
+        if self.cmd_sub.get_publisher_count() > 0:
+            if self._orphaned:
+                self._orphaned = False
+                self.log.info(f"a {self.cmd_sub.topic_name} publisher is back at t = {t_s:.4f} s: lockstep resumes")
+            return False
+        if not self._orphaned:
+            self._orphaned = True
+            self.log.error(f"no {self.cmd_sub.topic_name} publisher left at t = {t_s:.4f} s: safe behaviour "
+                           f"'{self.p.safe_behaviour}' at full rate until one appears")
+            self._diag_set("error", "no command publisher: safe behaviour", t_s)
+        self.counts["orphaned_steps"] += 1
         return True
 
     def _command_for_step(self) -> tuple[np.ndarray, str | None]:
         """The command to apply this step, and the safe behaviour replacing it (or None)."""
         t_s = self.sim.t
         if self.p.lockstep:
+            if self._orphaned and self._no_command_publisher(t_s):
+                return self._latest, self.p.safe_behaviour
             # Start-up handshake: until the first answer arrives (a controller may wait for its
-            # trajectory before answering state 0) there is no timeout, only a progress line.
-            started = self._have_command
+            # trajectory before answering state 0) there is no lockstep timeout, only the start-up one.
             deadline = time.monotonic() + self.p.lockstep_timeout_s
+            due = [time.monotonic() + self.p.republish_period_s]
             next_log = time.monotonic() + 5.0
             while not self._wait_answer(0.05):
                 if not self._running():
                     raise _Stopped()
-                if not started and not self._have_command:
-                    if time.monotonic() >= next_log:
+                self._republish_if_due(due)
+                now = time.monotonic()
+                if not self._answered_once:
+                    if now > self._startup_deadline():
+                        pubs = self.cmd_sub.get_publisher_count()
+                        raise GraphError(
+                            f"start-up timeout ({self.p.startup_timeout_s:g} s): no {self.cmd_sub.topic_name} answered "
+                            f"the state at t = {t_s:.4f} s ({pubs} publishers on that topic; a lockstep controller "
+                            "answers every joint_states with a command stamped with the state's header.stamp)")
+                    if now >= next_log:
                         next_log += 10.0
-                        self.log.info(f"waiting for the first /joint_commands answering t = {t_s:.4f} s")
-                    deadline = time.monotonic() + self.p.lockstep_timeout_s
+                        self.log.info(f"waiting for the first {self.cmd_sub.topic_name} answering t = {t_s:.4f} s")
+                    deadline = now + self.p.lockstep_timeout_s
                     continue
-                if time.monotonic() >= deadline:
+                if self._no_command_publisher(t_s):
+                    return self._latest, self.p.safe_behaviour
+                if now >= deadline:
                     self._count_warning(
                         "lockstep_timeouts",
                         f"no /joint_commands for the state at t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s: "
@@ -619,7 +790,7 @@ class SimNode(Node):
                         self.diag.publish(t_s)  # at most once per lockstep_timeout_s of wall time
                     return self._latest, self.p.safe_behaviour
             if self._peer_ns and not self._wait_peers(deadline):
-                late = [tp for tp, ns in self._peer_ns.items() if ns < self._expected_ns]
+                late = [tp for tp, ns in self._peer_ns.items() if ns < self._expected_ns - self._step_ns // 2]
                 self._count_warning(
                     "lockstep_timeouts",
                     f"lockstep peers {late} did not answer t = {t_s:.4f} s within {self.p.lockstep_timeout_s} s: "
@@ -630,21 +801,25 @@ class SimNode(Node):
         if self.p.command_timeout_s > 0 and stale > self.p.command_timeout_s + 0.5 * self.dt:
             if self.throttle("command_timeout"):
                 self.log.warning(f"no valid command for {stale:.3f} s (> command_timeout_s "
-                                          f"{self.p.command_timeout_s}): safe behaviour '{self.p.safe_behaviour}'")
+                                 f"{self.p.command_timeout_s}): safe behaviour '{self.p.safe_behaviour}'")
             self._diag_set("warn", f"command timeout: {self.p.safe_behaviour}", t_s)
             return u, self.p.safe_behaviour
         return u, None
 
-    def run(self) -> None:
-        """Publish state 0, then step until shutdown (or ``max_time_s``)."""
+    def run(self) -> int:
+        """Publish state 0, then step until shutdown (or ``max_time_s``); the exit status."""
         try:
             self._run()
         except _Stopped:
             pass
+        except GraphError as exc:
+            self.log.error(str(exc))
+            self.exit_status = 1
         except Exception:
             if self._running():
                 raise
             # SIGTERM shut the context down under a publish or a wait: that is a normal exit
+        return self.exit_status
 
     def _run(self) -> None:
         if not self.wait_for_graph():
@@ -672,7 +847,7 @@ class SimNode(Node):
             if self.camera is not None and self.sim.k % self.camera_every == 0:
                 self.publish_camera()
             self.update_diagnostics(t_s)
-            if p.max_time_s > 0 and t_s >= p.max_time_s - 0.5 * self.dt:
+            if self._final_k >= 0 and self.sim.k >= self._final_k:  # the last step (rc2_core.timebase.final_step)
                 self.publish_clock()
                 self.log.info(f"max_time_s {p.max_time_s} reached after {self.sim.k} steps"
                               + (": idle until shut down" if p.at_max_time == "idle" else ""))
@@ -705,15 +880,15 @@ class SimNode(Node):
                     time.sleep(delay)
 
 
-def spin(node: Node) -> None:
-    """Run the executor in a thread (callbacks, services) and the stepping loop here."""
+def spin(node: Node) -> int:
+    """Run the executor in a thread (callbacks, services) and the stepping loop here; the exit status."""
     assert isinstance(node, SimNode)
     try:
         executor = SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
     except Exception:
         if not node.context.ok():
-            return  # a signal arrived while the node was being built: exit cleanly
+            return 0  # a signal arrived while the node was being built: exit cleanly
         raise
 
     def _spin() -> None:
@@ -736,7 +911,7 @@ def spin(node: Node) -> None:
 
         previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        node.run()
+        return node.run()
     finally:
         node._stop.set()
         executor.shutdown(timeout_sec=1.0)

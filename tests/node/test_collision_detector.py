@@ -181,17 +181,21 @@ def test_gap_and_bad_messages_reported(harness) -> None:
         if k == 10:
             continue  # a lost sample
         h.feed.state(t[k], Q[k], V[k], E[k])
-    h.feed.state(t[-1], Q[-1], V[-1], E[-1])  # repeated stamp
+    assert wait_for(lambda: len(h.feed.res) == len(t) - 1)
+    # a repeated stamp (the simulator asking again) gets the same answer again, integrated once
+    h.feed.state(t[-1], Q[-1], V[-1], E[-1])
+    assert wait_for(lambda: len(h.feed.res) == len(t))
+    assert list(h.feed.res[-1].effort) == list(h.feed.res[-2].effort)
+    assert h.feed.res[-1].header.stamp == h.feed.res[-2].header.stamp
     h.feed.state(t[-1] + DT, [np.nan, 0.0], [0.0, 0.0], [0.0, 0.0])
     h.feed.state(t[-1] + DT, [0.0], [0.0], [0.0])
     h.feed.state(t[-1] + DT, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], names=["a", "b"])
-    assert wait_for(lambda: h.node.n_rejected == 4), f"rejected {h.node.n_rejected}"
+    assert wait_for(lambda: h.node.n_rejected == 3), f"rejected {h.node.n_rejected}"
     assert h.node.n_gaps == 1 and h.node.n_missing_samples == 1
-    assert len(h.feed.res) == len(t) - 1 or wait_for(lambda: len(h.feed.res) == len(t) - 1)
     # the node survives and keeps working; permuted names are reordered
     k = len(t)
     h.feed.state(k * DT, Q[-1][::-1], V[-1][::-1], E[-1][::-1], names=JOINTS[::-1])
-    assert wait_for(lambda: len(h.feed.res) == len(t))
+    assert wait_for(lambda: len(h.feed.res) == len(t) + 1)
     assert wait_for(lambda: h.feed.diag_value("gaps") == "1")
 
 

@@ -169,6 +169,52 @@ def test_wait_for_trajectory_then_follow_and_hold_last_point(harness) -> None:
     np.testing.assert_allclose(end.velocity, [0.0, 0.0], atol=CUBIC_MID_TOL)
 
 
+def test_set_point_releases_a_controller_waiting_for_a_trajectory(harness) -> None:
+    """A set-point is a reference too: a controller that waits for trajectories answers at once (no freeze)."""
+    h = harness({"law": "pd_gravity", "wait_for_trajectory": True})
+    NO_REPLY_S = 0.5  # see test_bad_states...
+    h.sim.send(0.0, [0.0, 0.0], [0.0, 0.0])
+    assert not wait_for(lambda: len(h.sim.cmds) > 0, NO_REPLY_S), "answered before any reference"
+    sp_pub = h.sim.create_publisher(JointState, "controller/setpoint", 10)
+    assert wait_for(lambda: sp_pub.get_subscription_count() >= 1)
+    sp = JointState()
+    sp.name, sp.position = JOINTS, [0.4, -0.2]
+    sp_pub.publish(sp)
+    assert wait_for(lambda: any(rosutil.stamp_ns(c.header.stamp) == 0 for c in h.sim.cmds)), "state 0 unanswered"
+    assert wait_for(lambda: len(h.sim.refs) >= 1)
+    np.testing.assert_allclose(h.sim.refs[-1].position, [0.4, -0.2], atol=0.0)
+    # and a trajectory may follow the set-point at any time
+    h.sim.traj_pub.publish(_traj([(1.0, [1.0, 0.5], [0.0, 0.0])]))
+    assert wait_for(lambda: h.ctrl.traj_pending is not None)
+    assert h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0]) is not None
+    assert h.ctrl.traj is not None
+
+
+def test_repeated_state_gets_the_same_answer_and_integrates_once(harness) -> None:
+    """The simulator republishes an unanswered state; the PID's integral must not see it twice.
+
+    Oracle: the same law stepped once per state, outside ROS.
+    """
+    from rc2_control.laws import LAWS, Reference, make_law
+
+    gains = {"kp": (10.0,), "kd": (1.0,), "ki": (50.0,)}
+    h = harness({"law": "pid", **{f"gains.{k}": list(v) for k, v in gains.items()}, "setpoint.position": [1.0, 1.0]})
+    law = make_law("pid", RobotModel.from_robot("planar_2r"), LAWS["pid"].Gains(**gains))
+    ref = Reference(2)
+    ref.set_joint(np.array([1.0, 1.0]))
+    for k in range(5):
+        b = h.sim.answer(k * 1e-3, [0.0, 0.0], [0.0, 0.0])
+        assert b is not None
+        want = law.step(k * 1e-3, np.zeros(2), np.zeros(2), ref)
+        np.testing.assert_allclose(b.effort, want, rtol=0, atol=G_TOL)
+        n = len(h.sim.cmds)
+        h.sim.send(k * 1e-3, [0.0, 0.0], [0.0, 0.0])  # asked again
+        assert wait_for(lambda n=n: len(h.sim.cmds) == n + 1)
+        again = h.sim.cmds[-1]
+        assert again.header.stamp == b.header.stamp and list(again.effort) == list(b.effort)
+    assert h.ctrl.n_answered == 5
+
+
 def test_bad_trajectory_is_rejected_with_clear_reason(harness) -> None:
     h = harness({"law": "pd_gravity"})
     assert h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0]) is not None
@@ -408,3 +454,22 @@ def test_wrong_size_believed_friction_refuses_to_start() -> None:
                 Parameter("model.viscous_friction", value=[0.1, 0.2, 0.3])])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_gains_change_at_run_time_after_validation(harness) -> None:
+    """gains.* are applied on change (the next command follows the new law); invalid ones are refused."""
+    h = harness({"law": "pd", "gains.kp": [10.0], "gains.kd": [0.0], "setpoint.position": [1.0, 1.0]})
+    a = h.sim.answer(0.0, [0.0, 0.0], [0.0, 0.0])
+    assert a is not None
+    np.testing.assert_allclose(a.effort, [10.0, 10.0], atol=G_TOL)
+    bad = h.ctrl.set_parameters([Parameter("gains.kp", value=[1.0, 2.0, 3.0])])[0]
+    assert not bad.successful and "kp" in bad.reason
+    assert h.ctrl.set_parameters([Parameter("gains.kp", value=[30.0, 40.0])])[0].successful
+    b = h.sim.answer(0.001, [0.0, 0.0], [0.0, 0.0])
+    assert b is not None
+    np.testing.assert_allclose(b.effort, [30.0, 40.0], atol=G_TOL)
+    assert not h.ctrl.set_parameters([Parameter("law", value="pid")])[0].successful  # read-only
+    assert h.ctrl.set_parameters([Parameter("setpoint.position", value=[0.5, 0.5])])[0].successful
+    c = h.sim.answer(0.002, [0.0, 0.0], [0.0, 0.0])
+    assert c is not None
+    np.testing.assert_allclose(c.effort, [15.0, 20.0], atol=G_TOL)

@@ -291,3 +291,40 @@ def test_bad_parameters_exit_2_with_one_line(tmp_path: Path, procs: list[Any]) -
     rec = start_recorder(procs, tmp_path, domain_id(14), ["-p", f"output:={tmp_path / 'exists'}"])
     assert rec.wait(START_TIMEOUT_S) == 2
     assert "exists already" in log_text(tmp_path)
+
+
+def _limited_file_size(limit_bytes: int) -> Callable[[], None]:
+    """preexec_fn: files may not grow past ``limit_bytes`` (a disk that fills), writes fail with EFBIG."""
+    import resource
+    import signal as sig
+
+    def apply() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+        sig.signal(sig.SIGXFSZ, sig.SIG_IGN)  # EFBIG instead of death by signal
+
+    return apply
+
+
+def test_a_disk_that_fills_is_never_a_clean_recording(tmp_path: Path, procs: list[Any]) -> None:
+    """Writes that fail mid-run: the recorder logs it, says the bag is incomplete and exits non-zero."""
+    h = Harness(domain_id=domain_id(16))
+    try:
+        pub = h.node.create_publisher(JointState, "/joint_states", rosutil.STATE_QOS)
+        bag_dir = tmp_path / "bag"
+        log = (tmp_path / "recorder.log").open("wb")
+        rec = subprocess.Popen(
+            [sys.executable, "-m", "rc2_bringup.recorder", "--ros-args", "-p", f"output:={bag_dir}",
+             "-p", "topics:=['/joint_states']", "-p", "flush_period_s:=0.05"],
+            cwd=ROOT, env=ros_env(domain_id(16)), stdout=log, stderr=subprocess.STDOUT,
+            preexec_fn=_limited_file_size(64 * 1024))
+        procs.append(rec)
+        assert wait_for(lambda: pub.get_subscription_count() >= 1, START_TIMEOUT_S), log_text(tmp_path)
+        publish_paced(pub, [make_joint_state(k) for k in range(3000)], 5 * RATE_HZ)  # ~ 400 kB of states
+        time.sleep(0.3)  # let the flushes hit the limit (not a readiness wait: nothing signals "write failed")
+        rec.send_signal(signal.SIGINT)
+        code = rec.wait(STOP_TIMEOUT_S)
+        text = log_text(tmp_path)
+        assert code != 0, text
+        assert "incomplete" in text, text
+    finally:
+        h.close()

@@ -52,12 +52,17 @@ def command(stamp: Any, values: list[float], names: list[str] | None = None, fie
 
 
 class Driver(Node):
-    """Answers each /joint_states with ``policy(k, state)`` (None = no answer); records what it sees."""
+    """Answers each /joint_states with ``policy(k, state)`` (None = no answer); records what it sees.
+
+    Like every lockstep participant it answers a repeated state (same stamp: the sim asking again)
+    as state k again: ``states`` holds each stamp once, ``repeats`` the repetitions.
+    """
 
     def __init__(self, context: Context, policy: Policy) -> None:
         super().__init__("driver", context=context)
         self.policy = policy
         self.states: list[JointState] = []
+        self.repeats: list[JointState] = []
         self.clocks: list[Clock] = []
         self.wrenches: list[WrenchStamped] = []
         self.diags: list[DiagnosticArray] = []
@@ -76,8 +81,12 @@ class Driver(Node):
         self.create_subscription(Image, "camera/depth/image_raw", self.depths.append, 10)
 
     def on_state(self, msg: JointState) -> None:
-        k = len(self.states)
-        self.states.append(msg)
+        if self.states and self.states[-1].header.stamp == msg.header.stamp:
+            self.repeats.append(msg)
+            k = len(self.states) - 1
+        else:
+            k = len(self.states)
+            self.states.append(msg)
         reply = self.policy(k, msg)
         if reply is not None:
             self.pub.publish(reply)
@@ -182,6 +191,64 @@ def test_lockstep_peers_hold_each_step_until_they_answer(harness) -> None:
     holder["pub"].publish(command(h.driver.states[4].header.stamp, [0.0, 0.0]))  # answer the pending state
     h.states_until(20)
     assert h.sim.counts["lockstep_timeouts"] == 0
+
+
+def test_a_lost_answer_is_asked_for_again_not_waited_out(harness) -> None:
+    """An answer lost in a discovery race: the sim republishes the state (same stamp, same content) until
+    one arrives, so the run goes on long before any lockstep timeout."""
+    dropped: list[int] = []
+
+    def policy(k: int, s: JointState) -> JointState | None:
+        if k in (0, 3) and k not in dropped:
+            dropped.append(k)
+            return None  # lost
+        return command(s.header.stamp, [0.0, 0.0])
+
+    h = harness({"robot": "planar_2r", "lockstep_timeout_s": 60.0, "republish_period_s": 0.05}, policy)
+    h.states_until(6)
+    assert dropped == [0, 3]
+    assert len(h.driver.repeats) >= 2
+    for r in h.driver.repeats:
+        orig = next(s for s in h.driver.states if s.header.stamp == r.header.stamp)
+        assert list(r.position) == list(orig.position) and list(r.velocity) == list(orig.velocity)
+    assert h.sim.counts["lockstep_timeouts"] == 0 and h.sim.counts["republished_states"] >= 2
+
+
+def test_stamps_rebuilt_from_float_seconds_match_their_step(harness) -> None:
+    """A client that rebuilds the stamp from float seconds may be 1 ns off: still the same step, no stall."""
+
+    def policy(k: int, s: JointState) -> JointState:
+        ns = rosutil.stamp_ns(s.header.stamp) + (1 if k % 2 else -1)
+        stamp = rosutil.s_to_stamp(0.0)
+        stamp.sec, stamp.nanosec = divmod(max(ns, 0), 1_000_000_000)
+        return command(stamp, [0.0, 0.0])
+
+    h = harness({"robot": "planar_2r", "lockstep_timeout_s": 60.0}, policy)
+    h.states_until(20)
+    assert h.sim.counts["mismatched_stamps"] == 0 and h.sim.counts["lockstep_timeouts"] == 0
+
+
+def test_commands_stamped_for_no_state_are_reported_clearly(harness) -> None:
+    """A controller stamping with its own clock after state 0: a clear error naming both stamps, /diagnostics
+    says so, and each such step gets the safe behaviour after the lockstep timeout (never the bad command)."""
+
+    def policy(k: int, s: JointState) -> JointState:
+        stamp = s.header.stamp if k == 0 else rosutil.s_to_stamp(1000.0 + 0.37e-3 + k)
+        return command(stamp, [0.0, 0.0])
+
+    h = harness({"robot": "planar_2r", "lockstep_timeout_s": 0.2}, policy)
+    h.states_until(3, timeout=WAIT_S)
+    assert h.sim.counts["mismatched_stamps"] >= 1 and h.sim.counts["lockstep_timeouts"] >= 1
+    assert wait_for(lambda: any("stamped for no state" in st.message for d in h.driver.diags for st in d.status))
+
+
+def test_a_start_up_that_never_completes_ends_with_a_clear_error(harness) -> None:
+    """No answer to state 0 within startup_timeout_s: the loop ends, exit status 1, the error names the topic."""
+    h = harness({"robot": "planar_2r", "startup_timeout_s": 1.0}, lambda k, s: None)
+    h.sim_thread.join(WAIT_S)
+    assert not h.sim_thread.is_alive(), "the sim still waits after its start-up timeout"
+    assert h.sim.exit_status == 1
+    assert h.sim.counts["republished_states"] >= 5  # asked again every republish_period_s meanwhile
 
 
 def test_clock_is_published_every_clock_every_steps(harness) -> None:
@@ -479,3 +546,18 @@ def test_scripted_disturbance_in_the_link_frame(harness) -> None:
     # by t = 2 ms gravity has turned the rod by 0.5 (3 g / 2 l) t^2 ~ 1.5e-5 rad, hence 1e-6 N
     assert fz[2_000_000][0] == "rod" and fz[2_000_000][1] == pytest.approx(-10.0, abs=1e-6)
     assert fz[1_000_000][0] == "" and fz[4_000_000][0] == ""
+
+
+def test_parameters_mean_what_they_say_at_run_time(harness) -> None:
+    """Read-only parameters refuse a change; dynamic ones are validated like at start-up and then applied."""
+    h = harness({"robot": "planar_2r"}, lambda k, s: command(s.header.stamp, [0.0, 0.0]))
+    h.states_until(2)
+    res = h.sim.set_parameters([Parameter("rate_hz", value=500.0)])[0]
+    assert not res.successful and h.sim.p.rate_hz == 1000.0
+    res = h.sim.set_parameters([Parameter("safe_behaviour", value="bogus")])[0]
+    assert not res.successful and "safe_behaviour" in res.reason and h.sim.p.safe_behaviour == "hold"
+    res = h.sim.set_parameters([Parameter("hold_kp", value=-1.0)])[0]
+    assert not res.successful and h.sim.sim.safety.hold_kp == 200.0
+    res = h.sim.set_parameters([Parameter("safe_behaviour", value="brake"), Parameter("brake_damping", value=3.0)])
+    assert all(r.successful for r in res)
+    assert h.sim.p.safe_behaviour == "brake" and h.sim.sim.safety.brake_damping == 3.0

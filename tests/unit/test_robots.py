@@ -159,3 +159,16 @@ def test_diffdrive_rolls_like_a_unicycle(client: int) -> None:
     v, w = float(np.mean(v_samples)), float(np.mean(w_samples))
     assert abs(v - v_expected) <= ROLL_REL_TOL * v_expected, f"v = {v:.4f} m/s, unicycle {v_expected:.4f}"
     assert abs(w - w_expected) <= ROLL_REL_TOL * w_expected, f"omega = {w:.4f} rad/s, unicycle {w_expected:.4f}"
+
+
+def test_urdf_joint_names_agree_with_the_model_for_every_robot() -> None:
+    """The XML-only joint list (used to check parameters before launch) is Pinocchio's, for every robot."""
+    from rc2_control.model import RobotModel
+    from rc2_core.robots import available_robots, load_robot_spec, urdf_joint_names
+
+    for robot in available_robots():
+        names = urdf_joint_names(load_robot_spec(robot).urdf_path)
+        if load_robot_spec(robot).base == "fixed":
+            assert names == list(RobotModel.from_robot(robot).joint_names), robot
+        else:
+            assert len(names) >= 2, robot

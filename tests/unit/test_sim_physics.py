@@ -335,3 +335,20 @@ def test_bad_configuration_is_refused() -> None:
         Simulation(load_robot_spec("rp_planar").urdf_path, initial_position=(0.0, 0.0))
     with Simulation(urdf) as sim, pytest.raises(ValueError, match="finite"):
         sim.step(np.array([np.nan, 0.0]))
+
+
+@pytest.mark.parametrize("mode", ["torque", "velocity", "velocity_pd"])
+def test_huge_finite_commands_are_clamped_not_fatal(mode: str) -> None:
+    """The whole float range is a valid input: 2e154 (whose square overflows) and ±1e308 (whose sum
+    overflows) are clamped to the URDF limits; only NaN/inf are refused."""
+    urdf = load_robot_spec("planar_2r").urdf_path
+    with Simulation(urdf, command_mode=mode) as sim:
+        limit = sim.effort_limit if mode == "torque" else sim.velocity_limit
+        for u in ([2.0e154, 0.0], [1e308, 1e308], [-1e308, 5e-324]):
+            res = sim.step(np.array(u))
+            assert bool(res.clamped[0]), u
+            assert np.all(np.isfinite(sim.q)) and np.all(np.isfinite(sim.qd))
+            if mode == "torque":
+                assert abs(res.effort[0]) == limit[0]
+        with pytest.raises(ValueError, match="finite"):
+            sim.step(np.array([np.inf, 0.0]))
