@@ -103,7 +103,8 @@ class SimParams:
                                             "before stepping, e.g. /collision/residual")
     real_time_factor: float = param(1.0, "free-running pace: sim s per wall s (0 = as fast as possible)",
                                     low=0.0, high=1e6, dynamic=True)
-    safe_behaviour: str = param("hold", "on command timeout: hold | zero_torque | brake", choices=SAFE_BEHAVIOURS, dynamic=True)
+    safe_behaviour: str = param("hold", "on command timeout: hold | zero_torque | brake", choices=SAFE_BEHAVIOURS,
+                                dynamic=True)
     command_timeout_s: float = param(0.5, "sim time without a valid command before the safe behaviour "
                                      "[s] (0 = never)", low=0.0, dynamic=True)
     hold_kp: float = param(200.0, "hold: tau = g(q) + kp (q_hold - q) - kd qd, kp [N m/rad]", low=0.0, dynamic=True)
