@@ -359,19 +359,24 @@ class Launcher:
         if not callable(getattr(mod, "main", None)):
             raise ScenarioError(f"{where}.module': module {spec.python_module} has no main(argv)")
         robot = str(params.get("robot", self.sc.robot))
+        try:
+            rspec = load_robot_spec(robot) if not robot.endswith(".urdf") else None
+            joints = urdf_joint_names(rspec.urdf_path if rspec else robot)
+        except (ValueError, RobotConfigError) as exc:
+            raise ScenarioError(f"{where}.parameters.robot': {exc}") from None
+        # the simulated robot may differ from the believed one (a payload, a mass error), but a node that
+        # names other joints than its neighbours would reject every message of theirs
         ns = spec.namespace.strip("/")
-        if ns in robots and robots[ns][1] != robot:
+        if ns in robots and robots[ns][1] != ",".join(joints):
             other, theirs = robots[ns]
-            raise ScenarioError(f"{where}.parameters.robot': '{spec.name}' runs robot {robot!r} but '{other}' in "
-                                f"the same namespace runs {theirs!r}: set the robot once, with the scenario's "
-                                "'robot' key (or give each robot its own namespace)")
-        robots.setdefault(ns, (spec.name, robot))
+            raise ScenarioError(f"{where}.parameters.robot': '{spec.name}' runs robot {robot!r} with joints {joints}, "
+                                f"but '{other}' in the same namespace has joints [{theirs}]: set the robot once, "
+                                "with the scenario's 'robot' key (or give each robot its own namespace)")
+        robots.setdefault(ns, (spec.name, ",".join(joints)))
         validate = getattr(mod, "validate_parameters", None)
         if not callable(validate):
             return
         try:
-            rspec = load_robot_spec(robot) if not robot.endswith(".urdf") else None
-            joints = urdf_joint_names(rspec.urdf_path if rspec else robot)
             validate(params, joints)
         except (ValueError, TypeError, RobotConfigError) as exc:
             raise ScenarioError(f"{where}.parameters' ({spec.name}): {exc}") from None

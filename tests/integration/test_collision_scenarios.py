@@ -39,11 +39,13 @@ START_SLACK_S = 0.2  # [s] of sim time before the recorder has matched /collisio
 
 
 def residual_arrays(bag):
-    """(t (N,), r (N, n)) from /collision/residual (JointState, effort = r)."""
-    msgs = bag.messages("/collision/residual")
-    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _ns, m in msgs])
-    r = np.array([list(m.effort) for _ns, m in msgs])
-    return t, r
+    """(t (N,), r (N, n)) from /collision/residual (JointState, effort = r), one row per step.
+
+    A residual the detector sent again for a repeated state (the simulator asking again) is the same
+    sample and counts once.
+    """
+    res = bag.joint_states("/collision/residual")
+    return res.t, res.effort
 
 
 def diag_values(bag, key: str) -> list[str]:

@@ -27,7 +27,7 @@ def test_a_stamp_between_steps_is_not_silently_rounded_far() -> None:
     assert k == 1000 and err == 400_000  # 0.4 of a step off: reported as such
 
 
-@pytest.mark.parametrize(("duration", "rate", "k"), [(2.0, 1000.0, 2000), (1.0004, 1000.0, 1000), (1.0006, 1000.0, 1001),
+@pytest.mark.parametrize(("duration", "rate", "k"), [(2.0, 1000.0, 2000), (1.0004, 1000.0, 1000), (1.0006, 1000, 1001),
                                                       (0.4, 3.0, 1), (0.55, 3.0, 2), (1e-6, 1000.0, 0)])
 def test_final_step_is_the_nearest_reachable_step(duration: float, rate: float, k: int) -> None:
     assert final_step(duration, rate) == k
