@@ -23,6 +23,13 @@ from typing import IO
 PR_SET_PDEATHSIG = 1
 PARENT_PID_ENV = "RC2_LAUNCH_PID"
 DEATH_SIGNAL_ENV = "RC2_DEATH_SIGNAL"
+READY_FD_ENV = "RC2_READY_FD"  # the runner writes one byte here once its signal handlers are in place
+
+
+def _ignore_sigint() -> None:
+    """preexec_fn: the child starts with SIGINT ignored (inherited through exec), so that a Ctrl-C that
+    lands while Python itself is still starting cannot kill it with a traceback; the runner takes over."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class OutputSink:
@@ -54,13 +61,23 @@ class Child:
         self.proc: subprocess.Popen[bytes] | None = None
         self._reader: threading.Thread | None = None
         self.started_at = 0.0
+        self._ready_r = -1  # read end of the readiness pipe
+        self._ready = False
+        self._pending_sigint = False
 
     def start(self) -> int:
         """Spawn the process (from the main thread: PDEATHSIG follows the spawning thread)."""
-        self.proc = subprocess.Popen(
-            self.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-            env=self.env, cwd=self.cwd, start_new_session=True, close_fds=True,
-        )
+        r, w = os.pipe()
+        os.set_blocking(r, False)
+        self._ready_r, self._ready, self._pending_sigint = r, False, False
+        try:
+            self.proc = subprocess.Popen(
+                self.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                env={**self.env, READY_FD_ENV: str(w)}, cwd=self.cwd, start_new_session=True, close_fds=True,
+                pass_fds=(w,), preexec_fn=_ignore_sigint,
+            )
+        finally:
+            os.close(w)
         self.started_at = time.monotonic()
         self._reader = threading.Thread(target=self._pump, args=(self.proc.stdout,), daemon=True,
                                         name=f"out-{self.name}")
@@ -84,9 +101,37 @@ class Child:
     def running(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
 
+    def ready(self) -> bool:
+        """True once the runner has its signal handlers (or the child is gone)."""
+        if self._ready:
+            return True
+        try:
+            data = os.read(self._ready_r, 1)
+        except BlockingIOError:
+            return False
+        except OSError:
+            data = b""
+        self._ready = True  # a byte, or EOF: the child is up, or gone
+        os.close(self._ready_r)
+        del data
+        return True
+
+    def deliver_pending(self) -> None:
+        """Send a SIGINT that was held back while the child was still starting."""
+        if self._pending_sigint and self.ready():
+            self._pending_sigint = False
+            self.signal(signal.SIGINT)
+
     def signal(self, sig: int) -> None:
-        """Send ``sig`` to the child's whole process group (falls back to the child alone)."""
+        """Send ``sig`` to the child's whole process group (falls back to the child alone).
+
+        A SIGINT to a child that is still starting (its interpreter ignores SIGINT until the runner's
+        handlers are in place) is held back and delivered by :meth:`deliver_pending` once it is ready.
+        """
         if self.proc is None:
+            return
+        if sig == signal.SIGINT and not self.ready():
+            self._pending_sigint = True
             return
         try:
             os.killpg(self.proc.pid, sig)
@@ -151,6 +196,8 @@ def wait_all(children: Sequence[Child], timeout_s: float, stop_early: Callable[[
     """Wait until every child has exited or ``timeout_s`` passed; True if all exited."""
     deadline = time.monotonic() + timeout_s
     while True:
+        for c in children:
+            c.deliver_pending()
         if all(c.poll() is not None for c in children):
             return True
         if time.monotonic() >= deadline or (stop_early is not None and stop_early()):
@@ -189,6 +236,15 @@ def run(argv: Sequence[str]) -> int:
         raise KeyboardInterrupt
 
     previous = {s: signal.signal(s, early) for s in (signal.SIGINT, signal.SIGTERM)}
+    if previous.get(signal.SIGINT) == signal.SIG_IGN:  # started ignoring it (see _ignore_sigint)
+        previous[signal.SIGINT] = signal.default_int_handler
+    ready_fd = os.environ.pop(READY_FD_ENV, "")
+    if ready_fd.isdigit():
+        try:
+            os.write(int(ready_fd), b"1")
+            os.close(int(ready_fd))
+        except OSError:
+            pass
     try:
         module = importlib.import_module(argv[0])
     except KeyboardInterrupt:

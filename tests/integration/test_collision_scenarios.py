@@ -38,13 +38,13 @@ END_SLACK_SAMPLES = 2
 START_SLACK_S = 0.2  # [s] of sim time before the recorder has matched /collision/residual
 
 
-def residual_arrays(bag):
+def residual_arrays(bag, topic: str = "/collision/residual"):
     """(t (N,), r (N, n)) from /collision/residual (JointState, effort = r), one row per step.
 
     A residual the detector sent again for a repeated state (the simulator asking again) is the same
     sample and counts once.
     """
-    res = bag.joint_states("/collision/residual")
+    res = bag.joint_states(topic)
     return res.t, res.effort
 
 
@@ -238,9 +238,7 @@ def test_planar_3r_free_motion_no_false_alarm(run_scenario) -> None:
     # The scenario's second detector believes the 5 % mass error itself (model.mass_scale, remapped
     # topics, a lockstep participant too): its residual is the off-line one, sample by sample, and
     # with the thresholds of its YAML (calibrated by `rc2 bench collision`) it never detects.
-    msgs = res.bag.messages("/collision_mass_error/residual")
-    t_node5 = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _ns, m in msgs])
-    r_node5 = np.array([list(m.effort) for _ns, m in msgs])
+    t_node5, r_node5 = residual_arrays(res.bag, "/collision_mass_error/residual")
     i0 = int(np.argmin(np.abs(js.t - t_node5[0])))
     assert js.t[i0] == pytest.approx(t_node5[0], abs=1e-9) and len(t_node5) >= len(js.t) - i0 - END_SLACK_SAMPLES
     SAME_CODE_TOL = 1e-9  # the node runs the same MomentumResidual on the same float64 states
