@@ -1,0 +1,270 @@
+"""Mobile-base simulator core (pure, no ROS): kinematic unicycle / bicycle integrated exactly per step.
+
+The ``kinematic`` fidelity mode of the simulator for wheeled bases: a command (v, omega) held
+constant over a step of length dt (zero-order hold, as a lockstep step) moves the robot along a
+circular arc (a straight segment for omega = 0), which is integrated in closed form, so the
+posture is the exact solution of the kinematic model (003 eq. (11.13) and Problem 11.17). This is the
+ground truth for odometry and for the textbook comparisons.
+
+- ``diffdrive`` (unicycle, 003 §11.2.1): wheel speeds omega_R,L = (2 v +- d omega) / 2r; commands
+  beyond the wheel speed limit are scaled as a whole (curvature kept, 003 Problem 11.7) and counted.
+- ``bicycle`` (rear-wheel drive, front wheel steered, 003 eq. (11.19)): the command (v, omega) sets
+  the steering angle phi = atan(omega l / v) (held for v = 0), clipped to the steering limit; the
+  rear-axle midpoint then turns at omega = v tan(phi) / l.
+
+Encoders: the wheel angles advance by the exact wheel rotation of each step (the right and left
+wheel of a diffdrive; the rear and front wheel, plus the steering angle, of a bicycle), so
+odometry can be computed from them as from real encoders.
+
+:class:`LaserScanner` casts a planar fan of rays with pybullet ``rayTestBatch`` against box and
+cylinder obstacles in its own DIRECT client (no GUI, no shared state with the physics client).
+
+References:
+    003 chapter 11 (kinematic models §11.2, Problem 11.7 wheel limits, Problem 11.17 exact integration).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rc2_core.robots import load_robot_spec
+
+Vec = NDArray[np.float64]
+
+MOBILE_KINDS = ("diffdrive", "bicycle")
+#: |omega dt| below which the arc is integrated with its 2nd-order series (the closed form divides by omega)
+ARC_SERIES_BELOW = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class MobileBaseConfig:
+    """Geometry and limits of a wheeled base.
+
+    Attributes:
+        kind: ``diffdrive`` or ``bicycle``.
+        wheel_radius: r [m].
+        axle_length: d, distance between the wheel centres of a diffdrive [m].
+        wheelbase: l, rear-to-front axle distance of a bicycle [m].
+        wheel_speed_limit: |wheel speed| limit [rad/s] (inf = none).
+        steering_limit: |phi| limit of a bicycle [rad].
+        joint_names: encoder names: (right, left) wheel of a diffdrive, (rear, front, steering) of a bicycle.
+    """
+
+    kind: str = "diffdrive"
+    wheel_radius: float = 0.05
+    axle_length: float = 0.3
+    wheelbase: float = 0.5
+    wheel_speed_limit: float = math.inf
+    steering_limit: float = 1.0
+    joint_names: tuple[str, ...] = ("right_wheel_joint", "left_wheel_joint")
+
+    def __post_init__(self) -> None:
+        if self.kind not in MOBILE_KINDS:
+            raise ValueError(f"kind must be one of {MOBILE_KINDS}, got {self.kind!r}")
+        for name in ("wheel_radius", "axle_length", "wheelbase", "wheel_speed_limit", "steering_limit"):
+            val = getattr(self, name)
+            if not (val > 0):
+                raise ValueError(f"{name} must be > 0, got {val}")
+        need = 2 if self.kind == "diffdrive" else 3
+        if len(self.joint_names) != need:
+            raise ValueError(f"{self.kind} needs {need} joint names, got {list(self.joint_names)}")
+
+
+def _urdf_velocity_limit(urdf: str, joints: Sequence[str]) -> float:
+    """Smallest ``<limit velocity=...>`` of the named joints in a URDF (inf if none is given)."""
+    root = ET.parse(urdf).getroot()
+    limits = []
+    for j in root.iter("joint"):
+        lim = j.find("limit")
+        if j.get("name") in joints and lim is not None and lim.get("velocity") is not None:
+            limits.append(float(lim.get("velocity", "inf")))
+    return min(limits) if limits else math.inf
+
+
+def diffdrive_config(robot: str = "diffdrive") -> MobileBaseConfig:
+    """Config of a differential-drive robot of config/robots (r, d and wheel joints from its YAML,
+    the wheel speed limit from its URDF)."""
+    spec = load_robot_spec(robot)
+    ex = spec.extra
+    right, left = str(ex.get("right_wheel_joint", "right_wheel_joint")), str(ex.get("left_wheel_joint",
+                                                                                    "left_wheel_joint"))
+    return MobileBaseConfig(kind="diffdrive", wheel_radius=float(ex["wheel_radius"]),
+                            axle_length=float(ex["axle_length"]),
+                            wheel_speed_limit=_urdf_velocity_limit(str(spec.urdf_path), (right, left)),
+                            joint_names=(right, left))
+
+
+def arc(q: Vec, v: float, omega: float, dt: float) -> Vec:
+    """Exact unicycle motion over dt with constant (v, omega) (003 Problem 11.17).
+
+    theta(t) = theta_k + omega dt, x = x_k + (v / omega)(sin theta - sin theta_k),
+    y = y_k - (v / omega)(cos theta - cos theta_k); for |omega dt| < ARC_SERIES_BELOW the series
+    x += v dt (cos theta_k - sin(theta_k) omega dt / 2), y += v dt (sin theta_k + cos(theta_k) omega dt / 2)
+    (error O(v dt (omega dt)^2) < 1e-12 v dt).
+    """
+    th0 = float(q[2])
+    dth = omega * dt
+    th1 = th0 + dth
+    if abs(dth) >= ARC_SERIES_BELOW:
+        rho = v / omega
+        return np.array([q[0] + rho * (math.sin(th1) - math.sin(th0)), q[1] - rho * (math.cos(th1) - math.cos(th0)),
+                         th1])
+    s = v * dt
+    return np.array([q[0] + s * (math.cos(th0) - 0.5 * dth * math.sin(th0)),
+                     q[1] + s * (math.sin(th0) + 0.5 * dth * math.cos(th0)), th1])
+
+
+class MobileBase:
+    """Kinematic wheeled base with exact per-step integration and wheel encoders.
+
+    Attributes:
+        q: posture (x, y, theta) in ``odom`` [m, m, rad], theta unwrapped.
+        phi: steering angle of a bicycle [rad] (0 for a diffdrive).
+        wheel_position, wheel_velocity: encoder angles [rad] and speeds [rad/s] in ``config.joint_names``
+            order (a bicycle's last entry is the steering angle and its rate).
+        v, omega: the twist actually applied in the last step (after saturation) [m/s, rad/s].
+        t: simulated time [s]; n_saturated: number of steps whose command was scaled.
+    """
+
+    def __init__(self, config: MobileBaseConfig | None = None, q0: Sequence[float] = (0.0, 0.0, 0.0)) -> None:
+        self.config = config or MobileBaseConfig()
+        arr = np.asarray(q0, dtype=float).reshape(-1)
+        if arr.shape != (3,) or not np.isfinite(arr).all():
+            raise ValueError(f"initial posture must be 3 finite numbers, got {arr.tolist()}")
+        self.q: Vec = arr.copy()
+        self.phi = 0.0
+        n = len(self.config.joint_names)
+        self.wheel_position: Vec = np.zeros(n)
+        self.wheel_velocity: Vec = np.zeros(n)
+        self.v = 0.0
+        self.omega = 0.0
+        self.t = 0.0
+        self.n_saturated = 0
+        self.last_scale = 1.0
+
+    @classmethod
+    def from_robot(cls, robot: str = "diffdrive", q0: Sequence[float] = (0.0, 0.0, 0.0)) -> MobileBase:
+        """A diffdrive base of config/robots (see :func:`diffdrive_config`)."""
+        return cls(diffdrive_config(robot), q0)
+
+    # --------------------------------------------------------------------------------------------
+    def saturate(self, v: float, omega: float) -> tuple[float, float, float]:
+        """The command scaled as a whole (curvature kept) to the wheel speed limit: (v, omega, scale)."""
+        c = self.config
+        if c.kind == "diffdrive":
+            peak = max(abs(2 * v + c.axle_length * omega), abs(2 * v - c.axle_length * omega)) / (2 * c.wheel_radius)
+        else:
+            peak = abs(v) / c.wheel_radius / max(math.cos(self.phi), 1e-9)  # the front wheel is the faster one
+        if peak <= c.wheel_speed_limit:
+            return v, omega, 1.0
+        k = c.wheel_speed_limit / peak
+        return v * k, omega * k, k
+
+    def step(self, v: float, omega: float, dt: float) -> Vec:
+        """Apply the command (v, omega) for dt seconds (zero-order hold); returns the new posture.
+
+        Raises:
+            ValueError: non-finite command or dt <= 0 (a simulator refuses them before calling).
+        """
+        if not (math.isfinite(v) and math.isfinite(omega) and dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"bad step: v={v}, omega={omega}, dt={dt}")
+        c = self.config
+        if c.kind == "bicycle":
+            phi = self.phi if v == 0.0 else math.atan(omega * c.wheelbase / v)
+            phi = min(max(phi, -c.steering_limit), c.steering_limit)
+            dphi, self.phi = phi - self.phi, phi
+            omega = v * math.tan(phi) / c.wheelbase
+        v, omega, k = self.saturate(v, omega)
+        self.last_scale = k
+        if k < 1.0:
+            self.n_saturated += 1
+        self.q = arc(self.q, v, omega, dt)
+        r = c.wheel_radius
+        if c.kind == "diffdrive":
+            wv = np.array([(2 * v + c.axle_length * omega) / (2 * r), (2 * v - c.axle_length * omega) / (2 * r)])
+        else:
+            wv = np.array([v / r, v / (r * math.cos(self.phi)), dphi / dt])
+        self.wheel_velocity = wv
+        self.wheel_position = self.wheel_position + wv * dt
+        if c.kind == "bicycle":
+            self.wheel_position[2] = self.phi
+        self.v, self.omega = v, omega
+        self.t += dt
+        return self.q
+
+    @property
+    def pose(self) -> Vec:
+        """(x, y, theta) with theta wrapped into (-pi, pi]."""
+        th = math.remainder(float(self.q[2]), 2 * math.pi)
+        return np.array([self.q[0], self.q[1], th])
+
+
+@dataclasses.dataclass(frozen=True)
+class Obstacle:
+    """A static obstacle standing on the ground: ``box`` (half_extents x, y, z) or ``cylinder`` (radius, height)."""
+
+    kind: str
+    position: tuple[float, float]
+    size: tuple[float, ...]
+    yaw: float = 0.0
+
+
+class LaserScanner:
+    """Planar laser scanner: ``n_beams`` rays from the robot at height ``z`` (pybullet rayTestBatch).
+
+    Ranges follow sensor_msgs/LaserScan: beam i at angle angle_min + i * increment from the robot's
+    x axis; a beam that hits nothing within range_max reads ``inf``.
+    """
+
+    def __init__(self, obstacles: Sequence[Obstacle], n_beams: int = 180, angle_min: float = -math.pi,
+                 angle_max: float = math.pi, range_min: float = 0.05, range_max: float = 10.0,
+                 z: float = 0.1) -> None:
+        from rc2_sim._pybullet import pb
+
+        if n_beams < 1 or not (0 <= range_min < range_max):
+            raise ValueError(f"bad scanner: n_beams={n_beams}, range=[{range_min}, {range_max}]")
+        self.pb: Any = pb
+        self.client = pb.connect(pb.DIRECT)
+        self.n_beams, self.range_min, self.range_max, self.z = n_beams, range_min, range_max, z
+        self.angle_min = angle_min
+        self.increment = (angle_max - angle_min) / n_beams
+        self.angles: Vec = angle_min + self.increment * np.arange(n_beams, dtype=np.float64)
+        for ob in obstacles:
+            if ob.kind == "box":
+                hx, hy, hz = ob.size
+                shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[hx, hy, hz], physicsClientId=self.client)
+                zc = hz
+            elif ob.kind == "cylinder":
+                rad, h = ob.size
+                shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=rad, height=h, physicsClientId=self.client)
+                zc = h / 2
+            else:
+                raise ValueError(f"obstacle kind must be box or cylinder, got {ob.kind!r}")
+            pb.createMultiBody(0, shape, basePosition=[ob.position[0], ob.position[1], zc],
+                               baseOrientation=pb.getQuaternionFromEuler([0, 0, ob.yaw]), physicsClientId=self.client)
+
+    def scan(self, q: Vec) -> Vec:
+        """Ranges [m] from the posture q, shape (n_beams,)."""
+        a = self.angles + float(q[2])
+        dirs = np.column_stack([np.cos(a), np.sin(a), np.zeros_like(a)])
+        origin = np.array([q[0], q[1], self.z])
+        starts = origin + self.range_min * dirs
+        ends = origin + self.range_max * dirs
+        hits = self.pb.rayTestBatch(starts.tolist(), ends.tolist(), physicsClientId=self.client)
+        out: Vec = np.full(self.n_beams, np.inf)
+        for i, h in enumerate(hits):
+            if h[0] >= 0:
+                out[i] = self.range_min + h[2] * (self.range_max - self.range_min)
+        return out
+
+    def close(self) -> None:
+        if self.client >= 0:
+            self.pb.disconnect(physicsClientId=self.client)
+            self.client = -1
