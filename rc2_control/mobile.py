@@ -214,14 +214,19 @@ class Odometry:
         :data:`ODOMETRY_METHODS`; q0: initial posture.
     """
 
-    def __init__(self, r: float, d: float, method: str = "runge_kutta", q0: Any = (0.0, 0.0, 0.0)) -> None:
+    def __init__(self, r: float, d: float, method: str = "runge_kutta", q0: Any = (0.0, 0.0, 0.0),
+                 wheel_noise: float = 0.0) -> None:
         if method not in ODOMETRY_METHODS:
             raise ValueError(f"odometry method must be one of {ODOMETRY_METHODS}, got {method!r}")
         if not (r > 0 and d > 0):
             raise ValueError(f"wheel radius and axle length must be > 0, got r={r}, d={d}")
         self.r, self.d, self.method = float(r), float(d), method
+        if not (wheel_noise >= 0 and math.isfinite(wheel_noise)):
+            raise ValueError(f"wheel_noise must be finite and >= 0, got {wheel_noise}")
         self.q: Vec = _pose(q0, "q0").copy()
         self.distance = 0.0  # path length travelled [m]
+        self.wheel_noise = float(wheel_noise)  # variance of a wheel increment per radian turned [rad^2/rad]
+        self.P: Vec = np.zeros((3, 3))  # covariance of (x, y, theta)
 
     @property
     def pose(self) -> Vec:
@@ -232,6 +237,9 @@ class Odometry:
         """Integrate one sampling interval of wheel increments [rad]; returns the new posture (unwrapped)."""
         ds = self.r * (dphi_r + dphi_l) / 2.0
         dth = self.r * (dphi_r - dphi_l) / self.d
+        if self.wheel_noise > 0.0:
+            self.P = odometry_covariance_step(self.P, self.q, ds, dth, self.r, self.d,
+                                              self.wheel_noise * abs(dphi_r), self.wheel_noise * abs(dphi_l))
         self.q = odometry_step(self.q, ds, dth, self.method)
         self.distance += abs(ds)
         return self.q
@@ -239,6 +247,24 @@ class Odometry:
     def reset(self, q0: Any = (0.0, 0.0, 0.0)) -> None:
         self.q = _pose(q0, "q0").copy()
         self.distance = 0.0
+        self.P = np.zeros((3, 3))
+
+
+def odometry_covariance_step(P: Vec, q: Vec, ds: float, dtheta: float, r: float, d: float,
+                             var_r: float, var_l: float) -> Vec:
+    """Covariance of (x, y, theta) after one Runge-Kutta odometry step with independent wheel errors.
+
+    P+ = F P F^T + L W L^T with F = d q+ / d q, L = d q+ / d (dphi_R, dphi_L) of 003 eq. (11.84)
+    (first-order propagation) and W = diag(var_r, var_l) [rad^2], the variances of the two increments.
+    """
+    mid = float(q[2]) + 0.5 * dtheta
+    c, s = math.cos(mid), math.sin(mid)
+    F = np.array([[1.0, 0.0, -ds * s], [0.0, 1.0, ds * c], [0.0, 0.0, 1.0]])
+    J = np.array([[c, -0.5 * ds * s], [s, 0.5 * ds * c], [0.0, 1.0]])  # d q+ / d (ds, dtheta)
+    B = np.array([[r / 2, r / 2], [r / d, -r / d]])  # d (ds, dtheta) / d (dphi_R, dphi_L)
+    L = J @ B
+    out: Vec = F @ P @ F.T + L @ np.diag([var_r, var_l]) @ L.T
+    return out
 
 
 # ------------------------------------------------------------------------------------------ control
@@ -562,3 +588,57 @@ class ChainedTracking(MobileLaw):
         u1 = -g.k1 * e[0]
         u2 = -g.k2 * e[1] - g.k3 / v1s * e[2]
         return unicycle_inputs(z, v1d - u1, v2d - u2)
+
+
+class PathReference:
+    """A timed reference path (postures at given times) turned into a :class:`MobileReference` at any t.
+
+    Between samples j and j+1 the posture is interpolated linearly (theta unwrapped) and the
+    reference inputs are those of the chord: v_d = (dx cos th_m + dy sin th_m) / dt, omega_d = dth / dt,
+    th_m the mid heading (second-order accurate at the mid-time for a smooth path). Before the first
+    sample the first posture is held, after the last one the last posture, both with zero inputs.
+
+    Args:
+        t: sample times [s], strictly increasing, shape (N,), N >= 1.
+        q: postures, shape (N, 3).
+
+    Raises:
+        ValueError: wrong shapes, non-finite values or times not strictly increasing.
+    """
+
+    def __init__(self, t: Any, q: Any) -> None:
+        t_arr = np.asarray(t, dtype=float).reshape(-1)
+        q_arr = np.asarray(q, dtype=float)
+        if t_arr.size < 1 or q_arr.shape != (t_arr.size, 3):
+            raise ValueError(f"a path needs N >= 1 times and N x 3 postures, got {t_arr.shape} and {q_arr.shape}")
+        if not (np.isfinite(t_arr).all() and np.isfinite(q_arr).all()):
+            raise ValueError("a path must be finite")
+        if np.any(np.diff(t_arr) <= 0):
+            raise ValueError("path times must be strictly increasing")
+        self.t = t_arr
+        self.q = q_arr.copy()
+        self.q[:, 2] = np.unwrap(self.q[:, 2])
+
+    @property
+    def end_time(self) -> float:
+        return float(self.t[-1])
+
+    @property
+    def final(self) -> Vec:
+        return np.array([self.q[-1, 0], self.q[-1, 1], wrap_angle(float(self.q[-1, 2]))])
+
+    def at(self, t: float, ref: MobileReference) -> bool:
+        """Write the reference at time t into ref; returns False outside [t_0, t_N) (posture held, inputs 0)."""
+        if t < self.t[0] or t >= self.t[-1] or self.t.size == 1:
+            ref.q[:] = self.q[0] if t < self.t[0] else self.q[-1]
+            ref.v = ref.omega = 0.0
+            return False
+        j = int(np.searchsorted(self.t, t, side="right")) - 1
+        dt = self.t[j + 1] - self.t[j]
+        a = (t - self.t[j]) / dt
+        dq = self.q[j + 1] - self.q[j]
+        ref.q[:] = self.q[j] + a * dq
+        thm = float(self.q[j, 2] + 0.5 * dq[2])
+        ref.v = float((dq[0] * math.cos(thm) + dq[1] * math.sin(thm)) / dt)
+        ref.omega = float(dq[2] / dt)
+        return True
