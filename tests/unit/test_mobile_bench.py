@@ -10,7 +10,7 @@ ROUNDING = 1e-12  # [m/m] exact odometry on zero-order-held commands: rounding o
 
 
 def test_exact_method_is_exact_on_held_commands_and_not_on_varying_ones() -> None:
-    drift, worst, dist = bench.drift_run("exact", 0.05, 5.0, continuous=False)
+    _drift, worst, dist = bench.drift_run("exact", 0.05, 5.0, continuous=False)
     assert dist == pytest.approx(2.5, rel=1e-9)  # 0.5 m/s for 5 s, all forward
     assert worst < ROUNDING
     # commands varying inside Ts: Runge-Kutta and exact both err, by O(Ts^2), far above rounding
