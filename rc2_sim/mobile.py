@@ -16,8 +16,9 @@ Encoders: the wheel angles advance by the exact wheel rotation of each step (the
 wheel of a diffdrive; the rear and front wheel, plus the steering angle, of a bicycle), so
 odometry can be computed from them as from real encoders.
 
-:class:`LaserScanner` casts a planar fan of rays with pybullet ``rayTestBatch`` against box and
-cylinder obstacles in its own DIRECT client (no GUI, no shared state with the physics client).
+:class:`LaserScanner` casts a planar fan of rays with pybullet ``rayTestBatch`` against the
+simulator's obstacles (box, sphere, cylinder) in its own DIRECT client (no GUI, no state shared
+with the physics client).
 
 References:
     003 chapter 11 (kinematic models §11.2, Problem 11.7 wheel limits, Problem 11.17 exact integration).
@@ -35,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rc2_core.robots import load_robot_spec
+from rc2_sim.physics import Obstacle
 
 Vec = NDArray[np.float64]
 
@@ -206,18 +208,11 @@ class MobileBase:
         return np.array([self.q[0], self.q[1], th])
 
 
-@dataclasses.dataclass(frozen=True)
-class Obstacle:
-    """A static obstacle standing on the ground: ``box`` (half_extents x, y, z) or ``cylinder`` (radius, height)."""
-
-    kind: str
-    position: tuple[float, float]
-    size: tuple[float, ...]
-    yaw: float = 0.0
-
-
 class LaserScanner:
     """Planar laser scanner: ``n_beams`` rays from the robot at height ``z`` (pybullet rayTestBatch).
+
+    Obstacles are the simulator's :class:`rc2_sim.physics.Obstacle` (box, sphere, or cylinder with
+    its axis along z, centred at ``position``), built in the scanner's own DIRECT client.
 
     Ranges follow sensor_msgs/LaserScan: beam i at angle angle_min + i * increment from the robot's
     x axis; a beam that hits nothing within range_max reads ``inf``.
@@ -237,18 +232,15 @@ class LaserScanner:
         self.increment = (angle_max - angle_min) / n_beams
         self.angles: Vec = angle_min + self.increment * np.arange(n_beams, dtype=np.float64)
         for ob in obstacles:
-            if ob.kind == "box":
-                hx, hy, hz = ob.size
-                shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[hx, hy, hz], physicsClientId=self.client)
-                zc = hz
-            elif ob.kind == "cylinder":
-                rad, h = ob.size
-                shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=rad, height=h, physicsClientId=self.client)
-                zc = h / 2
+            if ob.shape == "box":
+                shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.5 * c for c in ob.size],
+                                                physicsClientId=self.client)
+            elif ob.shape == "sphere":
+                shape = pb.createCollisionShape(pb.GEOM_SPHERE, radius=ob.radius, physicsClientId=self.client)
             else:
-                raise ValueError(f"obstacle kind must be box or cylinder, got {ob.kind!r}")
-            pb.createMultiBody(0, shape, basePosition=[ob.position[0], ob.position[1], zc],
-                               baseOrientation=pb.getQuaternionFromEuler([0, 0, ob.yaw]), physicsClientId=self.client)
+                shape = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=ob.radius, height=ob.length,
+                                                physicsClientId=self.client)
+            pb.createMultiBody(0, shape, basePosition=list(ob.position), physicsClientId=self.client)
 
     def scan(self, q: Vec) -> Vec:
         """Ranges [m] from the posture q, shape (n_beams,)."""
@@ -268,3 +260,45 @@ class LaserScanner:
         if self.client >= 0:
             self.pb.disconnect(physicsClientId=self.client)
             self.client = -1
+
+
+class TwistGate:
+    """The command side of a mobile base: validation, last valid command, timeout (pure).
+
+    ``offer(t, v, omega)`` accepts a finite command within (``max_linear``, ``max_angular``) and
+    returns None, or returns why it refused it (the last valid command is kept, never replaced by
+    a bad one). ``command(t)`` is the command to apply at sim time t: the last valid one, or zero
+    once it is older than ``timeout_s`` (as diff_drive_controller's ``cmd_vel_timeout``; 0 = never).
+
+    Attributes:
+        n_rejected, n_timeouts: counters for /diagnostics (a timeout is counted once per silence).
+    """
+
+    def __init__(self, timeout_s: float = 0.5, max_linear: float = 10.0, max_angular: float = 50.0) -> None:
+        self.timeout_s, self.max_linear, self.max_angular = timeout_s, max_linear, max_angular
+        self.v = self.omega = 0.0
+        self.t_rx: float | None = None
+        self.n_rejected = 0
+        self.n_timeouts = 0
+        self._timed_out = False
+
+    def offer(self, t: float, v: float, omega: float) -> str | None:
+        if not (math.isfinite(v) and math.isfinite(omega) and math.isfinite(t)):
+            self.n_rejected += 1
+            return f"non-finite twist (v={v}, omega={omega})"
+        if abs(v) > self.max_linear or abs(omega) > self.max_angular:
+            self.n_rejected += 1
+            return f"twist (v={v:.6g}, omega={omega:.6g}) beyond ({self.max_linear}, {self.max_angular})"
+        self.v, self.omega, self.t_rx = float(v), float(omega), float(t)
+        self._timed_out = False
+        return None
+
+    def command(self, t: float) -> tuple[float, float]:
+        if self.t_rx is None:
+            return 0.0, 0.0
+        if self.timeout_s > 0 and t - self.t_rx > self.timeout_s:
+            if not self._timed_out:
+                self.n_timeouts += 1
+                self._timed_out = True
+            return 0.0, 0.0
+        return self.v, self.omega

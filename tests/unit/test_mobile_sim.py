@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from rc2_control import mobile as mb
-from rc2_sim.mobile import LaserScanner, MobileBase, MobileBaseConfig, Obstacle, arc, diffdrive_config
+from rc2_sim.mobile import LaserScanner, MobileBase, MobileBaseConfig, TwistGate, arc, diffdrive_config
+from rc2_sim.physics import Obstacle
 
 GEOM_TOL = 1e-9  # [m] closed-form geometry evaluated in float64
 RAY_TOL = 1e-6  # [m] pybullet reports the hit fraction in float32-ish precision along a 10 m ray
@@ -66,7 +67,9 @@ def test_bad_steps_and_configs_refused() -> None:
 
 
 def test_laser_scan_ranges_match_the_geometry() -> None:
-    obstacles = [Obstacle("box", (2.0, 0.0), (0.5, 1.0, 0.5)), Obstacle("cylinder", (0.0, 3.0), (0.4, 1.0))]
+    obstacles = [Obstacle("wall", "box", (2.0, 0.0, 0.5), size=(1.0, 2.0, 1.0)),
+                 Obstacle("post", "cylinder", (0.0, 3.0, 0.5), radius=0.4, length=1.0),
+                 Obstacle("ball", "sphere", (-2.0, -2.0, 0.1), radius=0.3)]
     sc = LaserScanner(obstacles, n_beams=8, range_max=10.0)
     try:
         ranges = sc.scan(np.array([0.0, 0.0, 0.0]))
@@ -74,9 +77,23 @@ def test_laser_scan_ranges_match_the_geometry() -> None:
         assert ranges[4] == pytest.approx(1.5, abs=RAY_TOL)
         assert ranges[6] == pytest.approx(3.0 - 0.4, abs=RAY_TOL)
         assert np.isinf(ranges[[0, 2]]).all()
+        assert ranges[1] == pytest.approx(2 * math.sqrt(2) - 0.3, abs=RAY_TOL)  # the sphere, at -3pi/4
         # the robot turned by pi/2: the cylinder is now straight ahead (beam 4)
         assert sc.scan(np.array([0.0, 0.0, math.pi / 2]))[4] == pytest.approx(2.6, abs=RAY_TOL)
         # beam at -pi/4 from (1, 0.2) meets the box face x = 1.5 at distance 0.5 sqrt(2)
         assert sc.scan(np.array([1.0, 0.2, 0.0]))[3] == pytest.approx(0.5 * math.sqrt(2), abs=RAY_TOL)
     finally:
         sc.close()
+
+
+def test_twist_gate_validates_keeps_last_and_times_out() -> None:
+    gate = TwistGate(timeout_s=0.5, max_linear=2.0, max_angular=5.0)
+    assert gate.command(0.0) == (0.0, 0.0)  # nothing received yet
+    assert gate.offer(0.0, 0.4, -1.0) is None
+    for bad in ((math.nan, 0.0), (0.0, math.inf), (3.0, 0.0), (0.0, -6.0)):
+        assert gate.offer(0.1, *bad) is not None
+    assert gate.n_rejected == 4 and gate.command(0.2) == (0.4, -1.0)  # bad ones never replace the last valid one
+    assert gate.command(0.5) == (0.4, -1.0)  # 0.5 s old: still within the timeout
+    assert gate.command(0.51) == (0.0, 0.0) and gate.command(0.6) == (0.0, 0.0)
+    assert gate.n_timeouts == 1  # one silence, counted once
+    assert gate.offer(0.7, 0.1, 0.0) is None and gate.command(0.7) == (0.1, 0.0)
