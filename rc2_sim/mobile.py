@@ -302,3 +302,121 @@ class TwistGate:
                 self._timed_out = True
             return 0.0, 0.0
         return self.v, self.omega
+
+
+def _urdf_effort_limit(urdf: str, joints: Sequence[str]) -> float:
+    root = ET.parse(urdf).getroot()
+    vals = [float(lim.get("effort", "inf")) for j in root.iter("joint") if j.get("name") in joints
+            for lim in [j.find("limit")] if lim is not None and lim.get("effort") is not None]
+    return min(vals) if vals else math.inf
+
+
+class DynamicMobileBase:
+    """The ``dynamic`` fidelity mode: the URDF base as a pybullet multibody on a ground plane.
+
+    The wheels are driven by pybullet velocity motors towards (omega_R, omega_L) of the (saturated)
+    command with at most the URDF effort limit, the caster is frictionless, wheels and ground have
+    Coulomb friction ``friction``: slip, torque saturation and inertia are the physics engine's.
+    Same interface as :class:`MobileBase` (``q``, ``pose``, wheel encoders, ``v``, ``omega`` = the
+    measured body twist, ``n_saturated``, ``step``), plus :meth:`close`. ``q`` is the pose of the
+    ``base_link`` frame (the axle midpoint), not of the body's centre of mass.
+
+    Args:
+        robot: a differential drive of config/robots.
+        q0: initial posture; substep_s: pybullet time step [s] (each ``step(dt)`` runs dt / substep_s of them).
+        friction: wheel and ground lateral friction coefficient [-].
+    """
+
+    def __init__(self, robot: str = "diffdrive", q0: Sequence[float] = (0.0, 0.0, 0.0), substep_s: float = 1e-3,
+                 friction: float = 1.0) -> None:
+        from rc2_sim._pybullet import pb
+
+        self.pb: Any = pb
+        self.config = diffdrive_config(robot)
+        spec = load_robot_spec(robot)
+        self.effort_limit = _urdf_effort_limit(str(spec.urdf_path), self.config.joint_names)
+        self.substep_s = substep_s
+        c = self.client = pb.connect(pb.DIRECT)
+        pb.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
+        pb.setTimeStep(substep_s, physicsClientId=c)
+        self.ground = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c),
+                                         physicsClientId=c)
+        x0, y0, th0 = (float(v) for v in q0)
+        r = self.config.wheel_radius
+        self.robot = pb.loadURDF(str(spec.urdf_path), [x0, y0, r], pb.getQuaternionFromEuler([0.0, 0.0, th0]),
+                                 flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        joints = {pb.getJointInfo(self.robot, j, physicsClientId=c)[1].decode(): j
+                  for j in range(pb.getNumJoints(self.robot, physicsClientId=c))}
+        self.wheels = [joints[n] for n in self.config.joint_names]
+        pb.changeDynamics(self.ground, -1, lateralFriction=friction, physicsClientId=c)
+        for name, j in joints.items():
+            mu = friction if j in self.wheels else 0.0  # the caster ball is frictionless (URDF header)
+            pb.changeDynamics(self.robot, j, lateralFriction=mu, linearDamping=0.0, angularDamping=0.0,
+                              jointDamping=0.0, physicsClientId=c)
+            del name
+        pb.changeDynamics(self.robot, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        self.com_offset = np.asarray(pb.getDynamicsInfo(self.robot, -1, physicsClientId=c)[3], dtype=float)
+        self.wheel_position: Vec = np.zeros(2)
+        self.wheel_velocity: Vec = np.zeros(2)
+        self._wheel0 = np.zeros(2)
+        self.v = self.omega = 0.0
+        self.t = 0.0
+        self.n_saturated = 0
+        self.last_scale = 1.0
+        self.q: Vec = np.array([x0, y0, th0])
+        self.settle(0.2)
+
+    def settle(self, duration_s: float) -> None:
+        """Let the base come to rest on the ground (wheels held), then zero the encoders."""
+        pb, c = self.pb, self.client
+        pb.setJointMotorControlArray(self.robot, self.wheels, pb.VELOCITY_CONTROL, targetVelocities=[0.0, 0.0],
+                                     forces=[self.effort_limit] * 2, physicsClientId=c)
+        for _ in range(round(duration_s / self.substep_s)):
+            pb.stepSimulation(physicsClientId=c)
+        self._wheel0 = np.array([s[0] for s in pb.getJointStates(self.robot, self.wheels, physicsClientId=c)])
+        self._read()
+
+    def _read(self) -> None:
+        pb, c = self.pb, self.client
+        pos, orn = pb.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+        R = np.asarray(pb.getMatrixFromQuaternion(orn), dtype=float).reshape(3, 3)
+        origin = np.asarray(pos, dtype=float) - R @ self.com_offset  # base_link frame, not the COM
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        self.q = np.array([origin[0], origin[1], self.q[2] + math.remainder(yaw - self.q[2], 2 * math.pi)])
+        lin, ang = pb.getBaseVelocity(self.robot, physicsClientId=c)
+        w = np.asarray(ang, dtype=float)
+        v_origin = np.asarray(lin, dtype=float) - np.cross(w, R @ self.com_offset)
+        self.v = float(v_origin[0] * math.cos(yaw) + v_origin[1] * math.sin(yaw))
+        self.omega = float(w[2])
+        js = pb.getJointStates(self.robot, self.wheels, physicsClientId=c)
+        self.wheel_position = np.array([s[0] for s in js]) - self._wheel0
+        self.wheel_velocity = np.array([s[1] for s in js])
+
+    def step(self, v: float, omega: float, dt: float) -> Vec:
+        """Drive the wheel motors towards the (saturated) command for dt seconds; returns the new posture."""
+        if not (math.isfinite(v) and math.isfinite(omega) and dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"bad step: v={v}, omega={omega}, dt={dt}")
+        c = self.config
+        wr, wl = (2 * v + c.axle_length * omega) / (2 * c.wheel_radius), (2 * v - c.axle_length * omega) / (
+            2 * c.wheel_radius)
+        peak = max(abs(wr), abs(wl))
+        k = 1.0 if peak <= c.wheel_speed_limit else c.wheel_speed_limit / peak
+        self.last_scale = k
+        self.n_saturated += k < 1.0
+        pb = self.pb
+        pb.setJointMotorControlArray(self.robot, self.wheels, pb.VELOCITY_CONTROL, targetVelocities=[wr * k, wl * k],
+                                     forces=[self.effort_limit] * 2, physicsClientId=self.client)
+        for _ in range(max(1, round(dt / self.substep_s))):
+            pb.stepSimulation(physicsClientId=self.client)
+        self.t += dt
+        self._read()
+        return self.q
+
+    @property
+    def pose(self) -> Vec:
+        return np.array([self.q[0], self.q[1], math.remainder(float(self.q[2]), 2 * math.pi)])
+
+    def close(self) -> None:
+        if self.client >= 0:
+            self.pb.disconnect(physicsClientId=self.client)
+            self.client = -1

@@ -10,6 +10,9 @@ solution ((11.85)). Measured in one run, for each Ts:
   do not cancel at the end); the exact method must be at rounding level;
 - ``continuous``: the same commands varying smoothly inside each Ts (the simulator at 1 kHz, encoders
   read every Ts): no method is exact any more;
+- ``dynamic``: the same loops on the ``dynamic`` mode (the URDF in pybullet, wheel motors with the
+  URDF effort limit, friction mu = 1 and 0.3) at Ts = 0.01 s: wheel slip (encoder path / true path - 1)
+  and the drift of each odometry method against pybullet's base pose;
 - ``posture``: closed-loop posture regulation (003 (11.81)-(11.82)) from (-1, 1, 0) fed back from the
   odometric estimate, as in Figs. S11.5-S11.6 (Ts = 0.01 s and 0.1 s): the true final distance to the goal.
 
@@ -26,7 +29,7 @@ import time
 import numpy as np
 
 from rc2_control.mobile import ODOMETRY_METHODS, MobileReference, Odometry, PostureRegulation
-from rc2_sim.mobile import MobileBase
+from rc2_sim.mobile import DynamicMobileBase, MobileBase
 
 SIM_DT = 1e-3  # [s] simulator step of the continuous case
 
@@ -55,6 +58,27 @@ def drift_run(method: str, ts: float, duration: float, continuous: bool) -> tupl
         worst = max(worst, float(np.hypot(*(odo.q[:2] - base.q[:2]))))
     final = float(np.hypot(*(odo.q[:2] - base.q[:2])))
     return final / odo.distance, worst / odo.distance, odo.distance
+
+
+def dynamic_run(friction: float, ts: float, duration: float) -> tuple[float, dict[str, float]]:
+    """(slip = encoder path / true path - 1, drift per odometry method) on the dynamic base."""
+    base = DynamicMobileBase("diffdrive", friction=friction)
+    try:
+        odos = {m: Odometry(base.config.wheel_radius, base.config.axle_length, m, base.q) for m in ODOMETRY_METHODS}
+        prev, q_prev, true_path = base.wheel_position.copy(), base.q.copy(), 0.0
+        for k in range(round(duration / ts)):
+            base.step(*commands(k * ts), ts)
+            d = base.wheel_position - prev
+            prev = base.wheel_position.copy()
+            for o in odos.values():
+                o.update(float(d[0]), float(d[1]))
+            true_path += float(np.hypot(*(base.q[:2] - q_prev[:2])))
+            q_prev = base.q.copy()
+        enc_path = odos["exact"].distance
+        drift = {m: float(np.hypot(*(o.q[:2] - base.q[:2]))) / true_path for m, o in odos.items()}
+        return enc_path / true_path - 1.0, drift
+    finally:
+        base.close()
 
 
 def posture_run(method: str, ts: float, duration: float) -> tuple[float, float]:
@@ -94,6 +118,12 @@ def main(argv: list[str] | None = None) -> int:
                 row.append(f"{drift:18.3e} {worst:9.2e}")
             ratio = drifts["euler"] / drifts["runge_kutta"] if drifts["runge_kutta"] > 0 else math.inf
             out.write(f"{case:11s} {ts:7.3f} " + " ".join(row) + f"   {ratio:9.3g}\n")
+    t_dyn = min(duration, 20.0)
+    out.write(f"\ndynamic mode (pybullet, URDF effort limits), Ts = 0.01 s, {t_dyn:g} s of the same loops:\n")
+    out.write(f"{'friction':>8s} {'slip':>10s} " + " ".join(f"{m + ' drift':>18s}" for m in ODOMETRY_METHODS) + "\n")
+    for mu in (1.0, 0.3):
+        slip, drift = dynamic_run(mu, 0.01, t_dyn)
+        out.write(f"{mu:8.2f} {slip:10.2e} " + " ".join(f"{drift[m]:18.3e}" for m in ODOMETRY_METHODS) + "\n")
     out.write("\nposture regulation (003 (11.81)-(11.82)) from (-1, 1, 0) with odometric feedback, 10 s:\n")
     out.write(f"{'Ts [s]':>7s} " + " ".join(f"{m + ' |p| true':>22s} {'odo err':>9s}" for m in ODOMETRY_METHODS) + "\n")
     for ts in (0.01, 0.1):

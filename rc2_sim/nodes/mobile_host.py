@@ -9,8 +9,9 @@
   ``ground_truth/odom`` (nav_msgs/Odometry, frame ``odom`` -> ``base_link``, the exact kinematic
   posture and the applied twist) and, if ``scan.enabled``, ``scan`` (sensor_msgs/LaserScan from
   pybullet rayTestBatch against the simulator's obstacles) every ``scan.every`` states;
-- steps the base exactly over each step with the command in force (curvature-preserving wheel
-  saturation counted in :attr:`MobileBaseHost.base`), ``cmd_vel_timeout_s`` -> stop.
+- steps the base over each step with the command in force: ``mobile.fidelity: kinematic`` integrates
+  the unicycle / bicycle exactly, ``dynamic`` runs the URDF in pybullet (wheel motors, contacts);
+  curvature-preserving wheel saturation counted in ``base.n_saturated``; ``cmd_vel_timeout_s`` -> stop.
 
 A host loop (lockstep) is::
 
@@ -40,10 +41,18 @@ from sensor_msgs.msg import JointState, LaserScan
 
 from rc2_core import rosutil
 from rc2_core.params import param
-from rc2_sim.mobile import MOBILE_KINDS, LaserScanner, MobileBase, MobileBaseConfig, TwistGate, diffdrive_config
+from rc2_sim.mobile import (
+    MOBILE_KINDS,
+    DynamicMobileBase,
+    LaserScanner,
+    MobileBase,
+    MobileBaseConfig,
+    TwistGate,
+    diffdrive_config,
+)
 from rc2_sim.physics import Obstacle
 
-FIDELITY_MODES = ("kinematic",)
+FIDELITY_MODES = ("kinematic", "dynamic")
 
 
 @dataclass(frozen=True)
@@ -51,8 +60,10 @@ class MobileParams:
     """A simulated mobile base (``mobile.*``)."""
 
     kind: str = param("diffdrive", "diffdrive (r, d from the robot YAML) | bicycle", choices=MOBILE_KINDS)
-    fidelity: str = param("kinematic", "kinematic: unicycle / bicycle integrated exactly per step",
+    fidelity: str = param("kinematic", "kinematic: unicycle / bicycle integrated exactly per step | dynamic: "
+                          "the URDF on a ground plane in pybullet, wheel velocity motors (diffdrive only)",
                           choices=FIDELITY_MODES)
+    friction: float = param(1.0, "dynamic: wheel-ground friction coefficient [-]", low=0.0, high=10.0)
     initial_pose: tuple[float, ...] = param((0.0, 0.0, 0.0), "initial posture x [m], y [m], theta [rad]",
                                             low=-1e6, high=1e6)
     cmd_vel_timeout_s: float = param(0.5, "sim time without a valid cmd_vel before stopping [s] (0 = never)",
@@ -122,7 +133,13 @@ class MobileBaseHost:
                                        wheel_speed_limit=self.p.wheel_speed_limit or math.inf,
                                        steering_limit=self.p.steering_limit,
                                        joint_names=("rear_wheel_joint", "front_wheel_joint", "steering_joint"))
-            self.base = MobileBase(cfg, self.p.initial_pose)
+            if self.p.fidelity == "dynamic":
+                if self.p.kind != "diffdrive":
+                    raise ValueError("mobile.fidelity 'dynamic' needs mobile.kind 'diffdrive' (a URDF base)")
+                self.base: MobileBase | DynamicMobileBase = DynamicMobileBase(robot, self.p.initial_pose,
+                                                                              friction=self.p.friction)
+            else:
+                self.base = MobileBase(cfg, self.p.initial_pose)
             self.scanner = (LaserScanner(obstacles, self.sp.beams, self.sp.angle_min, self.sp.angle_max,
                                          self.sp.range_min, self.sp.range_max, self.sp.height)
                             if self.sp.enabled else None)
@@ -224,3 +241,5 @@ class MobileBaseHost:
     def close(self) -> None:
         if self.scanner is not None:
             self.scanner.close()
+        if isinstance(self.base, DynamicMobileBase):
+            self.base.close()

@@ -97,3 +97,50 @@ def test_twist_gate_validates_keeps_last_and_times_out() -> None:
     assert gate.command(0.51) == (0.0, 0.0) and gate.command(0.6) == (0.0, 0.0)
     assert gate.n_timeouts == 1  # one silence, counted once
     assert gate.offer(0.7, 0.1, 0.0) is None and gate.command(0.7) == (0.1, 0.0)
+
+
+# ------------------------------------------------------------------------------------------ dynamic mode
+G = 9.81  # [m/s^2]
+
+
+def test_dynamic_base_follows_the_unicycle_at_low_acceleration() -> None:
+    from rc2_sim.mobile import DynamicMobileBase
+
+    base = DynamicMobileBase("diffdrive")
+    try:
+        assert np.hypot(*base.q[:2]) < 1e-3  # settled on the ground near its start (the URDF's own sag)
+        q_start = base.q.copy()
+        for _ in range(200):  # 2 s at 0.2 m/s: wheel accel ~ motor-limited, far below mu g
+            base.step(0.2, 0.0, 0.01)
+        travelled = base.q[0] - q_start[0]
+        encoder = 0.05 * float(np.mean(base.wheel_position))
+        # no slip beyond the spin-up: encoder and true distance agree to 1 % (rolling contact in pybullet)
+        assert travelled == pytest.approx(encoder, rel=0.01)
+        assert travelled == pytest.approx(0.4, rel=0.03)  # commanded 0.4 m minus the spin-up transient
+        th0 = base.q[2]
+        for _ in range(100):  # turn on the spot at 1 rad/s for 1 s
+            base.step(0.0, 1.0, 0.01)
+        assert base.q[2] - th0 == pytest.approx(1.0, rel=0.05)  # omega = r (wR - wL) / d up to the transient
+        assert np.hypot(*(base.q[:2] - [q_start[0] + travelled, q_start[1]])) < 0.01  # the axle midpoint stays put
+    finally:
+        base.close()
+
+
+def test_dynamic_base_slips_when_friction_limits_the_acceleration() -> None:
+    """A 1 m/s step from rest: wheels spin up faster than mu g allows the body to follow."""
+    from rc2_sim.mobile import DynamicMobileBase
+
+    mu = 0.3
+    base = DynamicMobileBase("diffdrive", friction=mu)
+    try:
+        x0 = base.q[0]
+        for _ in range(10):
+            base.step(1.0, 0.0, 0.01)
+        t = 0.1
+        encoder = 0.05 * float(np.mean(base.wheel_position))
+        # Newton: the ground can push at most mu m g, so x(t) <= mu g t^2 / 2 (+10 % for the caster's normal
+        # load sharing and the contact solver's softness)
+        assert base.q[0] - x0 <= 1.1 * 0.5 * mu * G * t ** 2
+        assert encoder > 1.5 * (base.q[0] - x0)  # the wheels slipped
+    finally:
+        base.close()
