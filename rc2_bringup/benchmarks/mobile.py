@@ -122,8 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     out.write(f"\ndynamic mode (pybullet, URDF effort limits), Ts = 0.01 s, {t_dyn:g} s of the same loops:\n")
     out.write(f"{'friction':>8s} {'slip':>10s} " + " ".join(f"{m + ' drift':>18s}" for m in ODOMETRY_METHODS) + "\n")
     for mu in (1.0, 0.3):
-        slip, drift = dynamic_run(mu, 0.01, t_dyn)
-        out.write(f"{mu:8.2f} {slip:10.2e} " + " ".join(f"{drift[m]:18.3e}" for m in ODOMETRY_METHODS) + "\n")
+        slip, dyn_drift = dynamic_run(mu, 0.01, t_dyn)
+        out.write(f"{mu:8.2f} {slip:10.2e} " + " ".join(f"{dyn_drift[m]:18.3e}" for m in ODOMETRY_METHODS) + "\n")
     out.write("\nposture regulation (003 (11.81)-(11.82)) from (-1, 1, 0) with odometric feedback, 10 s:\n")
     out.write(f"{'Ts [s]':>7s} " + " ".join(f"{m + ' |p| true':>22s} {'odo err':>9s}" for m in ODOMETRY_METHODS) + "\n")
     for ts in (0.01, 0.1):
