@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=40.0, help="sim seconds per drift run (default 40)")
     ap.add_argument("--ts", type=float, nargs="+", default=[0.001, 0.01, 0.05, 0.1],
                     help="sampling times to compare [s] (default 0.001 0.01 0.05 0.1)")
-    ap.add_argument("--quick", action="store_true", help="a short run (10 s, Ts 0.01 and 0.1)")
+    ap.add_argument("--quick", action="store_true", help="a short run (10 s, Ts 0.01 and 0.1; 2 s dynamic)")
     args = ap.parse_args(argv)
     duration, tss = (10.0, [0.01, 0.1]) if args.quick else (args.duration, args.ts)
     t0 = time.perf_counter()
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
                 row.append(f"{drift:18.3e} {worst:9.2e}")
             ratio = drifts["euler"] / drifts["runge_kutta"] if drifts["runge_kutta"] > 0 else math.inf
             out.write(f"{case:11s} {ts:7.3f} " + " ".join(row) + f"   {ratio:9.3g}\n")
-    t_dyn = min(duration, 20.0)
+    t_dyn = 2.0 if args.quick else min(duration, 20.0)
     out.write(f"\ndynamic mode (pybullet, URDF effort limits), Ts = 0.01 s, {t_dyn:g} s of the same loops:\n")
     out.write(f"{'friction':>8s} {'slip':>10s} " + " ".join(f"{m + ' drift':>18s}" for m in ODOMETRY_METHODS) + "\n")
     for mu in (1.0, 0.3):
