@@ -308,3 +308,17 @@ def test_planner_refuses_infeasible_scripted_goal() -> None:
                 Parameter("duration_s", value=0.1)])
     finally:
         ros.close()
+
+
+def test_launcher_sees_the_law_dependent_gains() -> None:
+    """Scenario validation builds the gains class of the chosen law (as for the arm controller)."""
+    from rc2_bringup.scenario import param_groups
+    from rc2_sim.nodes import mobile_host
+
+    groups, complete = param_groups("rc2_control.nodes.mobile_controller_node", {"law": "tracking_io"})
+    assert complete and ("gains.", mb.IoTrackingGains) in groups
+    groups, _ = param_groups("rc2_control.nodes.mobile_controller_node", {})
+    assert ("gains.", mb.PostureRegulationGains) in groups  # the default law's
+    for module in ("rc2_control.nodes.odometry_node", "rc2_planning.nodes.mobile_planner_node"):
+        assert param_groups(module, {})[1]
+    assert set(mobile_host.PARAMETER_GROUPS) == {"mobile.", "scan."}
