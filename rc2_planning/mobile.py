@@ -223,3 +223,27 @@ def time_path(path: GeometricPath, v_max: float, omega_max: float, dt: float, du
     sdot = path.length * dsv / T
     vt, wt = path.inputs(s)
     return TimedPath(t=t, q=path.posture(s), v=vt * sdot, omega=wt * sdot, duration=T)
+
+
+def figure_eight(a: float, period_s: float, dt: float, center: Any = (0.0, 0.0), laps: int = 1) -> TimedPath:
+    """A figure-eight reference trajectory (Lissajous 1:2), the tracking benchmark of 003 §11.6.1.
+
+    x = x_c + a sin(w0 t), y = y_c + (a / 2) sin(2 w0 t), w0 = 2 pi / period_s; the reference inputs
+    are those of the unicycle along it: v_d = sqrt(xdot^2 + ydot^2) (never 0: when xdot = 0,
+    |ydot| = a w0), theta_d = Atan2(ydot, xdot), omega_d = (xdot yddot - ydot xddot) / v_d^2.
+    It starts at the centre heading pi/4.
+
+    Raises:
+        ValueError: a, period_s, dt or laps not positive.
+    """
+    if not (a > 0 and period_s > 0 and dt > 0 and laps >= 1):
+        raise ValueError(f"figure_eight needs a, period_s, dt > 0 and laps >= 1, got {a}, {period_s}, {dt}, {laps}")
+    c = np.asarray(center, dtype=float).reshape(2)
+    w0 = 2 * math.pi / period_s
+    T = laps * period_s
+    t = np.minimum(np.arange(math.ceil(T / dt - 1e-9) + 1) * dt, T)
+    xd, yd = a * w0 * np.cos(w0 * t), a * w0 * np.cos(2 * w0 * t)
+    xdd, ydd = -a * w0 ** 2 * np.sin(w0 * t), -2 * a * w0 ** 2 * np.sin(2 * w0 * t)
+    v2 = xd ** 2 + yd ** 2
+    q = np.column_stack([c[0] + a * np.sin(w0 * t), c[1] + 0.5 * a * np.sin(2 * w0 * t), np.unwrap(np.arctan2(yd, xd))])
+    return TimedPath(t=t, q=q, v=np.sqrt(v2), omega=(xd * ydd - yd * xdd) / v2, duration=T)

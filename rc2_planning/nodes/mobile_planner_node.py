@@ -4,9 +4,11 @@ The goal comes from the parameter ``goal`` (x, y, theta; scripted scenarios) or 
 ``planner/goal`` (geometry_msgs/PoseStamped in ``odom``; header.stamp = start time, 0 = now). The start
 is ``start`` (x, y, theta), else the latest ``odom`` (nav_msgs/Odometry). ``method`` is ``flat``
 (Cartesian polynomials, free parameter ``k``, 003 eqs. (11.45)-(11.48)) or ``chained`` (chained form
-with the inputs of 003 (11.49)-(11.50)). The path is timed with the rest-to-rest cubic law of the
-shortest duration keeping |v| <= ``v_max``, |omega| <= ``omega_max`` and (if > 0) each wheel speed
-<= ``wheel_speed_limit`` (or ``duration_s`` if given and feasible).
+with the inputs of 003 (11.49)-(11.50)) or ``eight`` (a figure-eight reference centred at the start,
+``eight_size``, ``eight_period_s``, ``eight_laps``; no goal; refused if it breaks a bound). A
+flat or chained path is timed with the rest-to-rest cubic law of the shortest duration keeping
+|v| <= ``v_max``, |omega| <= ``omega_max`` and (if > 0) each wheel speed <= ``wheel_speed_limit``
+(or ``duration_s`` if given and feasible).
 
 Publishes ``plan`` (nav_msgs/Path, LATCHED_QOS, frame ``odom``; pose j stamped start + t_j, every
 ``sample_period_s``; header.stamp = start time) and /diagnostics. A goal that cannot be planned
@@ -30,12 +32,20 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from nav_msgs.msg import Path
 from rclpy.node import Node
 
+from rc2_control.mobile import unicycle_to_wheels
 from rc2_control.nodes._mobile_msgs import coerce_overrides, planar_pose, set_planar_pose, wheel_geometry
 from rc2_core import rosutil
 from rc2_core.params import param
-from rc2_planning.mobile import CartesianPolynomialPath, ChainedFormPath, GeometricPath, TimedPath, time_path
+from rc2_planning.mobile import (
+    CartesianPolynomialPath,
+    ChainedFormPath,
+    GeometricPath,
+    TimedPath,
+    figure_eight,
+    time_path,
+)
 
-MOBILE_PLAN_METHODS = ("flat", "chained")
+MOBILE_PLAN_METHODS = ("flat", "chained", "eight")
 HUGE = 1e6  # [m]
 
 
@@ -44,7 +54,11 @@ class MobilePlannerParams:
     """Parameters of ``mobile_planner``."""
 
     robot: str = param("diffdrive", "robot name in config/robots (for the wheel speed limit)")
-    method: str = param("flat", "flat (Cartesian polynomials) or chained (chained form)", choices=MOBILE_PLAN_METHODS)
+    method: str = param("flat", "flat (Cartesian polynomials) | chained (chained form) | eight (a figure-eight "
+                        "reference centred at the start, no goal)", choices=MOBILE_PLAN_METHODS)
+    eight_size: float = param(1.0, "eight: half-width a of the figure eight [m] (height a)", low=1e-3, high=1e3)
+    eight_period_s: float = param(20.0, "eight: time of one lap [s]", low=1e-2, high=1e5)
+    eight_laps: int = param(1, "eight: number of laps", low=1, high=1000)
     k: float = param(1.0, "free parameter of the Cartesian polynomials (< 0: backward motion) [m]",
                      low=-100.0, high=100.0)
     start: tuple[float, ...] = param((), "start posture (x, y, theta) (() = the latest odom)", low=-HUGE, high=HUGE)
@@ -69,6 +83,19 @@ class GoalRefused(ValueError):
 def plan_path(p: MobilePlannerParams, start: np.ndarray, goal: np.ndarray,
               wheels: tuple[float, float, float] | None) -> TimedPath:
     """The timed path of the node for a start and a goal (pure; raises GoalRefused)."""
+    if p.method == "eight":
+        if not np.isfinite(start).all():
+            raise GoalRefused(f"start {start.tolist()} not finite")
+        plan = figure_eight(p.eight_size, p.eight_period_s, p.sample_period_s, start[:2], p.eight_laps)
+        peak_v, peak_w = float(np.max(np.abs(plan.v))), float(np.max(np.abs(plan.omega)))
+        if peak_v > p.v_max or peak_w > p.omega_max:
+            raise GoalRefused(f"the figure eight needs |v| up to {peak_v:.4g} m/s and |omega| up to {peak_w:.4g} "
+                              f"rad/s (bounds {p.v_max}, {p.omega_max}): lengthen eight_period_s")
+        if wheels is not None:
+            wr, wl = unicycle_to_wheels(plan.v, plan.omega, wheels[0], wheels[1])  # type: ignore[arg-type]
+            if max(float(np.max(np.abs(wr))), float(np.max(np.abs(wl)))) > wheels[2]:
+                raise GoalRefused("the figure eight breaks the wheel speed limit: lengthen eight_period_s")
+        return plan
     if not (np.isfinite(start).all() and np.isfinite(goal).all()):
         raise GoalRefused(f"start {start.tolist()} or goal {goal.tolist()} not finite")
     if np.any(np.abs(goal[:2]) >= HUGE):
@@ -128,7 +155,7 @@ class MobilePlannerNode(Node):
         self.odom_t = 0.0
         self.pub = self.create_publisher(Path, "plan", rosutil.LATCHED_QOS)
         self.create_subscription(PoseStamped, "planner/goal", self.on_goal, 10)
-        self.scripted_pending = bool(self.p.goal)
+        self.scripted_pending = bool(self.p.goal) or self.p.method == "eight"
         if self.start is None:
             self.create_subscription(OdometryMsg, "odom", self.on_odom, rosutil.STATE_QOS)
         elif self.scripted_pending and not self._plan_scripted():
@@ -164,7 +191,8 @@ class MobilePlannerNode(Node):
             self._reject("scripted goal", "no start posture known")
             return False
         t0 = self.p.start_time_s if self.start is not None else max(self.p.start_time_s, self.odom_t)
-        return self._publish(q0, np.asarray(self.p.goal, float), t0, "scripted goal")
+        goal = np.asarray(self.p.goal if self.p.goal else q0, float)  # the eight has no goal
+        return self._publish(q0, goal, t0, "scripted goal")
 
     def on_odom(self, msg: OdometryMsg) -> None:
         q = np.array(planar_pose(msg.pose.pose))

@@ -299,6 +299,15 @@ def test_planner_goal_topic_from_odom_start_and_refusals(harness) -> None:
     assert len(h.feed.plans) == 1
 
 
+def test_planner_figure_eight_from_the_start(harness) -> None:
+    params = {"method": "eight", "start": [1.0, 2.0, 0.0], "eight_size": 0.8, "eight_period_s": 12.0,
+              "sample_period_s": 0.1, "v_max": 1.0, "omega_max": 3.0}
+    h = harness(MobilePlannerNode, params, lambda h: len(h.feed.plans) >= 1)
+    tp = pm.figure_eight(0.8, 12.0, 0.1, (1.0, 2.0))
+    q = np.array([planar_pose(p.pose) for p in h.feed.plans[-1].poses])
+    np.testing.assert_allclose(q[:, :2], tp.q[:, :2], atol=SAME_TOL)
+
+
 def test_planner_refuses_infeasible_scripted_goal() -> None:
     ros = PrivateRos(DOMAIN)
     try:
@@ -306,6 +315,10 @@ def test_planner_refuses_infeasible_scripted_goal() -> None:
             MobilePlannerNode(context=ros.context, parameter_overrides=[
                 Parameter("start", value=[0.0, 0.0, 0.0]), Parameter("goal", value=[2.0, 1.0, 1.5]),
                 Parameter("duration_s", value=0.1)])
+        with pytest.raises(ParameterError, match="lengthen"):
+            MobilePlannerNode(context=ros.context, parameter_overrides=[
+                Parameter("method", value="eight"), Parameter("start", value=[0.0, 0.0, 0.0]),
+                Parameter("eight_period_s", value=1.0)])
     finally:
         ros.close()
 

@@ -361,3 +361,18 @@ def test_chained_form_path_reaches_the_goal() -> None:
     np.testing.assert_allclose(sol.y[:, -1], q_f, atol=1e-8)
     with pytest.raises(ValueError, match="theta_f"):
         pm.ChainedFormPath(Q_I, (1.0, 1.0, 0.0))
+
+
+def test_figure_eight_inputs_are_those_of_the_unicycle_along_it() -> None:
+    dt = 1e-3
+    tp = pm.figure_eight(1.0, 10.0, dt, center=(0.5, -0.2))
+    np.testing.assert_allclose(tp.q[0], [0.5, -0.2, math.pi / 4], atol=IDENTITY_TOL)
+    np.testing.assert_allclose(tp.q[-1, :2], [0.5, -0.2], atol=1e-12)  # one lap closes
+    # central differences of the sampled posture = (v cos th, v sin th, omega), error ~ a w0^3 dt^2 / 6 ~ 1e-7
+    dq = (tp.q[2:] - tp.q[:-2]) / (2 * dt)
+    th = tp.q[1:-1, 2]
+    np.testing.assert_allclose(dq[:, 0], tp.v[1:-1] * np.cos(th), atol=1e-6)
+    np.testing.assert_allclose(dq[:, 1], tp.v[1:-1] * np.sin(th), atol=1e-6)
+    np.testing.assert_allclose(dq[:, 2], tp.omega[1:-1], atol=1e-5)  # omega peaks where v is smallest
+    # v^2 = (a w0)^2 (c + (2c - 1)^2), c = cos^2(w0 t): smallest at c = 3/8, v_min = a w0 sqrt(7) / 4 > 0
+    assert np.min(tp.v) == pytest.approx(2 * math.pi / 10.0 * math.sqrt(7) / 4, rel=1e-5)  # sampled at 1 ms
