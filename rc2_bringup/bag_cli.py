@@ -134,7 +134,7 @@ def _cmd_reindex(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="rosbag2 tools (MCAP or sqlite3 bags)")
-    sub = p.add_subparsers(dest="command", metavar="{record,info,plot,reindex}")
+    sub = p.add_subparsers(dest="command", metavar="{record,info,plot,path,reindex}")
     sub.required = True
 
     r = sub.add_parser("record", help="record topics into a new bag (Ctrl-C to stop)",
@@ -165,6 +165,10 @@ def parser() -> argparse.ArgumentParser:
                          "(header when the message has one)")
     pl.add_argument("--dpi", type=int, default=110, help="resolution of the PNG")
     pl.set_defaults(func=_cmd_plot)
+
+    from rc2_bringup import mobile_plot  # the x-y path of a mobile robot (docs/mobile.md)
+
+    mobile_plot.add_parser(sub)
 
     x = sub.add_parser("reindex", help="rebuild metadata.yaml of a bag whose recorder was killed (not a live bag)",
                        description="Rebuild metadata.yaml from the storage files; a truncated MCAP is "
