@@ -243,13 +243,35 @@ def test_io_linearisation_point_b_error_is_exactly_exponential() -> None:
     np.testing.assert_allclose(err[:, 1], np.exp(-0.8 * ts) * err[0, 1], atol=1e-8)
 
 
-def test_chained_tracking_converges_with_its_poles() -> None:
-    law = mb.ChainedTracking(mb.ChainedTrackingGains(k1=1.0, k2=2.0, k3=1.0))  # poles -1, -1, -1
-    q0 = circle_ref(0.0).q + np.array([0.01, -0.01, 0.01])
-    sol = closed_loop(law, q0, 12.0, [0.0, 12.0])
-    e0, e1 = (np.linalg.norm(mb.tracking_error(sol.y[:, j], circle_ref(t))) for j, t in enumerate((0.0, 12.0)))
-    # triple pole at -1: e ~ t^2 exp(-t); at t = 12 that is ~1e-3 of the start
-    assert e1 < 1e-2 * e0
+def test_chained_tracking_error_follows_its_linearisation() -> None:
+    """Circle about the origin, theta_d = phi + pi/2: z2d = 0, z3d = R, v1d = W, v2d = 0 are constant, so the
+    linearised chained error (003 Problem 11.14) is edot = [[-k1, 0, 0], [0, -k2, -k3/v1d], [0, v1d, 0]] e."""
+    k1, k2, k3 = 1.0, 2.0, 1.5
+    law = mb.ChainedTracking(mb.ChainedTrackingGains(k1=k1, k2=k2, k3=k3))
+    W, R = 0.5, 1.2
+
+    def ref(t: float) -> mb.MobileReference:
+        phi = W * t
+        return mb.MobileReference((R * math.cos(phi), R * math.sin(phi), phi + math.pi / 2), R * W, W)
+
+    z_d0 = mb.to_chained(ref(0.0).q)
+    np.testing.assert_allclose(z_d0[1:], [0.0, R], atol=IDENTITY_TOL)
+    assert mb.chained_inputs(ref(0.0).q, R * W, W) == pytest.approx((W, 0.0), abs=IDENTITY_TOL)
+    A = np.array([[-k1, 0.0, 0.0], [0.0, -k2, -k3 / W], [0.0, W, 0.0]])
+    eps = 1e-3
+    e0 = eps * np.array([0.5, -0.7, 0.6])
+    q0 = mb.from_chained(z_d0 - e0)
+    ts = np.linspace(0.0, 10.0, 51)
+
+    def rhs(t, q):
+        v, w = law.step(t, q, ref(t))
+        return mb.unicycle_rhs(q, v, w)
+
+    sol = ivp(rhs, q0, 10.0, ts)
+    e = np.array([mb.to_chained(ref(t).q) - mb.to_chained(sol.y[:, j]) for j, t in enumerate(ts)])
+    e_lin = np.array([expm(A * t) @ e0 for t in ts])
+    assert np.max(np.abs(e - e_lin)) < 1e-2 * eps  # neglected terms ~ |e|^2
+    assert np.linalg.norm(e[-1]) < 0.05 * eps
 
 
 # ------------------------------------------------------------------------------------- regulation
