@@ -325,14 +325,17 @@ class DynamicMobileBase:
         robot: a differential drive of config/robots.
         q0: initial posture; substep_s: pybullet time step [s] (each ``step(dt)`` runs dt / substep_s of them).
         friction: wheel and ground lateral friction coefficient [-].
+        wheel_speed_limit: [rad/s] (0 = the URDF joint velocity limit).
     """
 
     def __init__(self, robot: str = "diffdrive", q0: Sequence[float] = (0.0, 0.0, 0.0), substep_s: float = 1e-3,
-                 friction: float = 1.0) -> None:
+                 friction: float = 1.0, wheel_speed_limit: float = 0.0) -> None:
         from rc2_sim._pybullet import pb
 
         self.pb: Any = pb
         self.config = diffdrive_config(robot)
+        if wheel_speed_limit > 0:
+            self.config = dataclasses.replace(self.config, wheel_speed_limit=wheel_speed_limit)
         spec = load_robot_spec(robot)
         self.effort_limit = _urdf_effort_limit(str(spec.urdf_path), self.config.joint_names)
         self.substep_s = substep_s

@@ -136,8 +136,8 @@ class MobileBaseHost:
             if self.p.fidelity == "dynamic":
                 if self.p.kind != "diffdrive":
                     raise ValueError("mobile.fidelity 'dynamic' needs mobile.kind 'diffdrive' (a URDF base)")
-                self.base: MobileBase | DynamicMobileBase = DynamicMobileBase(robot, self.p.initial_pose,
-                                                                              friction=self.p.friction)
+                self.base: MobileBase | DynamicMobileBase = DynamicMobileBase(
+                    robot, self.p.initial_pose, friction=self.p.friction, wheel_speed_limit=self.p.wheel_speed_limit)
             else:
                 self.base = MobileBase(cfg, self.p.initial_pose)
             self.scanner = (LaserScanner(obstacles, self.sp.beams, self.sp.angle_min, self.sp.angle_max,

@@ -144,3 +144,15 @@ def test_dynamic_base_slips_when_friction_limits_the_acceleration() -> None:
         assert encoder > 1.5 * (base.q[0] - x0)  # the wheels slipped
     finally:
         base.close()
+
+
+def test_dynamic_base_saturates_like_the_kinematic_one() -> None:
+    from rc2_sim.mobile import DynamicMobileBase
+
+    base = DynamicMobileBase("diffdrive", wheel_speed_limit=5.0)
+    try:
+        base.step(1.0, 2.0, 0.01)  # wheels (2v +- d w)/2r = 26, 14 rad/s -> scaled by 5/26
+        assert base.n_saturated == 1 and base.last_scale == pytest.approx(5.0 / 26.0, rel=1e-12)
+        assert base.last_scale == MobileBase(MobileBaseConfig(wheel_speed_limit=5.0)).saturate(1.0, 2.0)[2]
+    finally:
+        base.close()
