@@ -175,14 +175,18 @@ class MobileBaseHost:
             self.last_cmd_ns = max(self.last_cmd_ns, ns)
             self._cond.notify_all()
 
-    def has_command(self, t_ns: int) -> bool:
-        """True once a valid cmd_vel stamped ``t_ns`` (or later) has arrived (the lockstep answer)."""
-        return self.last_cmd_ns >= t_ns
+    def has_command(self, t_ns: int, tolerance_ns: int = 0) -> bool:
+        """True once a valid cmd_vel stamped ``t_ns`` (or later) has arrived (the lockstep answer).
 
-    def wait_command(self, t_ns: int, timeout_s: float) -> bool:
-        """Block (wall time, at most ``timeout_s``) until :meth:`has_command` (t_ns); needs another spinning thread."""
+        ``tolerance_ns``: a stamp up to this much earlier still answers t_ns (half a step, for clients that
+        rebuild stamps from float seconds, as the sim node's nearest-step matching allows).
+        """
+        return self.last_cmd_ns >= t_ns - tolerance_ns
+
+    def wait_command(self, t_ns: int, timeout_s: float, tolerance_ns: int = 0) -> bool:
+        """Block (wall time, at most ``timeout_s``) until :meth:`has_command`; needs another spinning thread."""
         with self._cond:
-            return self._cond.wait_for(lambda: self.has_command(t_ns), timeout_s)
+            return self._cond.wait_for(lambda: self.has_command(t_ns, tolerance_ns), timeout_s)
 
     # ------------------------------------------------------------------------------------- stepping
     def step(self, dt: float) -> None:
