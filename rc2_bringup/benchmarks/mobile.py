@@ -97,7 +97,7 @@ def posture_run(method: str, ts: float, duration: float) -> tuple[float, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="rc2 bench mobile", description=__doc__.splitlines()[0].strip("`"))
+    ap = argparse.ArgumentParser(prog="rc2 bench mobile", description=__doc__.splitlines()[0].split(": ", 1)[-1])
     ap.add_argument("--duration", type=float, default=40.0, help="sim seconds per drift run (default 40)")
     ap.add_argument("--ts", type=float, nargs="+", default=[0.001, 0.01, 0.05, 0.1],
                     help="sampling times to compare [s] (default 0.001 0.01 0.05 0.1)")
