@@ -47,6 +47,15 @@ from numpy.typing import NDArray
 from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim._pybullet import pb
 from rc2_sim.camera import PinholeCamera, pose_matrix
+from rc2_sim.contact import (
+    Contact,
+    ContactPoint,
+    Environment,
+    ForceTorqueSensor,
+    Surface,
+    explicit_force,
+    wrench_in_frame,
+)
 from rc2_sim.faults import ActuatorFault
 
 COMMAND_MODES = ("torque", "velocity", "velocity_pd")
@@ -233,6 +242,9 @@ class Simulation:
         initial_position, initial_velocity: initial state (empty: zeros, clipped into the limits).
         safety: gains of the safe behaviours.
         fixed_base: load the URDF with a fixed base.
+        environment: compliant environment (surfaces, robot contact points, contact model), see
+            :mod:`rc2_sim.contact`; None = free space.
+        ft_sensor: a force/torque sensor (:class:`rc2_sim.contact.ForceTorqueSensor`) or None.
 
     Raises:
         ValueError: a bad argument (message says which and why).
@@ -252,6 +264,8 @@ class Simulation:
     initial_velocity: Sequence[float] = ()
     safety: SafetyGains = field(default_factory=SafetyGains)
     fixed_base: bool = True
+    environment: Environment | None = None
+    ft_sensor: ForceTorqueSensor | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -309,6 +323,9 @@ class Simulation:
             raise ValueError(f"initial_position {self.q0.tolist()} is outside the joint limits "
                              f"[{self.lower_limit.tolist()}, {self.upper_limit.tolist()}]")
         self._obstacle_ids = [self._add_obstacle(o) for o in self.obstacles]
+        self._contacts: list[Contact] = []
+        self._contacts_k: int = -1
+        self._setup_environment()
         self._zero_n: Vec = np.zeros(self.n)
         self._friction_zero = self.friction.is_zero
         self._no_wrench = WrenchReport("", np.zeros(3), np.zeros(3))
@@ -334,6 +351,136 @@ class Simulation:
                                        physicsClientId=c)
         return int(pb.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
                                       basePosition=list(o.position), physicsClientId=c))
+
+    def _setup_environment(self) -> None:
+        """Resolve contact points and the sensor; build pybullet bodies for the ``pybullet`` model."""
+        env = self.environment
+        self._explicit = env is not None and env.model == "explicit" and len(env.surfaces) > 0
+        self._surface_ids: list[int] = []
+        self._surface_of_body: dict[int, str] = {}
+        self._points: list[tuple[str, int, Vec]] = []
+        if env is not None:
+            points = env.points
+            if not points:
+                if "tip" not in self._link_index:
+                    raise ValueError("environment: no contact points given and the robot has no 'tip' link")
+                points = (ContactPoint("tip"),)
+            for cp in points:
+                self._points.append((cp.link, self.link_index(cp.link), np.array(cp.offset, dtype=float)))
+            if env.model == "pybullet":
+                for s in env.surfaces:
+                    body = self._add_surface_body(s)
+                    self._surface_ids.append(body)
+                    self._surface_of_body[body] = s.name
+        self._ft_links: set[str] = set()
+        self._rng = np.random.default_rng(self.ft_sensor.seed if self.ft_sensor else 0)
+        if self.ft_sensor is not None:
+            root = self.link_index(self.ft_sensor.link)
+            parent = {j: int(pb.getJointInfo(self.robot, j, physicsClientId=self.client)[16])
+                      for j in range(pb.getNumJoints(self.robot, physicsClientId=self.client))}
+            for name, i in self._link_index.items():
+                k = i
+                while k != -1 and k != root:
+                    k = parent[k]
+                if k == root:
+                    self._ft_links.add(name)
+            self._T_link_sensor = pose_matrix(self.ft_sensor.xyz, self.ft_sensor.rpy)
+            self._ft_bias = np.array(self.ft_sensor.bias, dtype=float) if self.ft_sensor.bias else np.zeros(6)
+
+    def _add_surface_body(self, s: Surface) -> int:
+        """A static pybullet body for a surface of the ``pybullet`` contact model."""
+        c = self.client
+        if s.shape == "plane":
+            col = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
+        elif s.shape == "box":
+            col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.5 * v for v in s.size], physicsClientId=c)
+        else:
+            col = pb.createCollisionShape(pb.GEOM_SPHERE, radius=s.radius, physicsClientId=c)
+        qx, qy, qz, qw = pb.getQuaternionFromEuler(list(s.rpy))
+        body = int(pb.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col, basePosition=list(s.position),
+                                      baseOrientation=[qx, qy, qz, qw], physicsClientId=c))
+        pb.changeDynamics(body, -1, contactStiffness=max(s.stiffness, 1e-9), contactDamping=s.damping,
+                          lateralFriction=s.friction, physicsClientId=c)
+        return body
+
+    # --- contact and force sensing ------------------------------------------------------------------
+
+    def _point_state(self, link_i: int, offset: Vec) -> tuple[Vec, Vec]:
+        """World position and velocity of a point fixed in a link (offset in the URDF link frame)."""
+        c = self.client
+        if link_i < 0:
+            pos, orn = pb.getBasePositionAndOrientation(self.robot, physicsClientId=c)
+            R = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+            return np.array(pos) + R @ offset, np.zeros(3)
+        st = pb.getLinkState(self.robot, link_i, computeLinkVelocity=1, computeForwardKinematics=True,
+                             physicsClientId=c)
+        R = np.array(pb.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        p = np.array(st[4]) + R @ offset
+        v = np.array(st[6]) + np.cross(np.array(st[7]), p - np.array(st[0]))  # st[6] is the CoM velocity
+        return p, v
+
+    def current_contacts(self) -> list[Contact]:
+        """Contacts with the environment at the current state k (ground truth).
+
+        Explicit model: the forces of :func:`rc2_sim.contact.explicit_force` evaluated at state k,
+        i.e. exactly those that act during the step k -> k+1. pybullet model: the contacts pybullet
+        found in the last step, with the environment's bodies only.
+        """
+        if self._contacts_k == self.k:
+            return self._contacts
+        out: list[Contact] = []
+        env = self.environment
+        if env is not None and self._explicit:
+            for link, i, offset in self._points:
+                p, v = self._point_state(i, offset)
+                for s in env.surfaces:
+                    res = explicit_force(s, p, v)
+                    if res is not None:
+                        f, n, delta, rate = res
+                        out.append(Contact(s.name, link, p, f, n, delta, rate))
+        elif self._surface_ids:
+            for cp in pb.getContactPoints(bodyA=self.robot, physicsClientId=self.client):
+                if cp[2] not in self._surface_of_body:
+                    continue
+                n = np.array(cp[7])  # pybullet: normal on B, pointing from B towards A (the robot)
+                f = cp[9] * n + cp[10] * np.array(cp[11]) + cp[12] * np.array(cp[13])
+                out.append(Contact(self._surface_of_body[cp[2]], self.link_names[cp[3] + 1], np.array(cp[5]), f, n,
+                                   max(0.0, -float(cp[8])), 0.0))
+        self._contacts, self._contacts_k = out, self.k
+        return out
+
+    def _apply_contact_forces(self) -> list[tuple[str, Vec, Vec, Vec]]:
+        """Apply the explicit contact forces of the current state; return them as wrench items."""
+        items: list[tuple[str, Vec, Vec, Vec]] = []
+        for ct in self.current_contacts():
+            if np.any(ct.force != 0.0):
+                pb.applyExternalForce(self.robot, self.link_index(ct.link), ct.force.tolist(), ct.point.tolist(),
+                                      pb.WORLD_FRAME, physicsClientId=self.client)
+                items.append((ct.link, ct.force, ct.point, np.zeros(3)))
+        return items
+
+    def ft_pose(self) -> NDArray[np.float64]:
+        """4x4 world pose of the force/torque sensor frame at the current state."""
+        if self.ft_sensor is None:
+            raise ValueError("no force/torque sensor configured")
+        return self.link_pose(self.ft_sensor.link) @ self._T_link_sensor
+
+    def ft_wrench(self, noisy: bool = True) -> Vec:
+        """Force/torque sensor reading at the current state, (6,) [fx, fy, fz, mx, my, mz] in the sensor frame.
+
+        The wrench the environment exerts on the sensor's link and its descendants, moment about
+        the sensor origin; plus bias and noise when ``noisy`` (each call draws new noise).
+        """
+        if self.ft_sensor is None:
+            raise ValueError("no force/torque sensor configured")
+        beyond = [ct for ct in self.current_contacts() if ct.link in self._ft_links]
+        w = wrench_in_frame(self.ft_pose(), beyond)
+        if noisy:
+            w += self._ft_bias
+            s = self.ft_sensor
+            if s.noise_force > 0 or s.noise_torque > 0:
+                w += self._rng.standard_normal(6) * np.array([s.noise_force] * 3 + [s.noise_torque] * 3)
+        return w
 
     def close(self) -> None:
         """Disconnect the pybullet client (idempotent)."""
@@ -364,6 +511,7 @@ class Simulation:
         self._qd_prev: Vec | None = None
         self._q_hold: Vec | None = None
         self._last_wrench = self._no_wrench
+        self._contacts_k = -1
 
     @property
     def t(self) -> float:
@@ -494,9 +642,11 @@ class Simulation:
         pb.setJointMotorControlArray(self.robot, self._idx, pb.TORQUE_CONTROL, forces=(tau + tau_f).tolist(),
                                      physicsClientId=c)
         scripted = self._apply_wrenches() if self.wrenches else []
+        if self._explicit:
+            scripted += self._apply_contact_forces()
         # link origins at the start of the step: wrench moments are taken about them (contact points
         # are found at the start of the step too); only needed when something can touch the robot
-        origins = self._link_origins() if (scripted or self._obstacle_ids) else {}
+        origins = self._link_origins() if (scripted or self._obstacle_ids or self._surface_ids) else {}
         pb.stepSimulation(physicsClientId=c)
         self._read_state()
         self.k += 1

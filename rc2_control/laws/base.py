@@ -45,9 +45,12 @@ class Reference:
         xdd: desired end-effector linear acceleration, shape (3,) [m/s^2].
         residual: latest collision residual r (estimate of the external joint torque), shape (n,),
             used by reaction laws; zeros when none is known.
+        wrench: optional latest force/torque sensor reading, shape (6,) [fx, fy, fz, mx, my, mz]
+            [N, N m] in the sensor frame: the wrench the environment exerts on the robot (``None`` =
+            no measurement), used by the interaction laws (rc2_control.laws.interaction).
     """
 
-    __slots__ = ("q", "qd", "qdd", "residual", "tau_ff", "x", "xd", "xdd")
+    __slots__ = ("q", "qd", "qdd", "residual", "tau_ff", "wrench", "x", "xd", "xdd")
 
     def __init__(self, n: int) -> None:
         self.q: Vec = np.zeros(n)
@@ -58,6 +61,7 @@ class Reference:
         self.xd: Vec = np.zeros(3)
         self.xdd: Vec = np.zeros(3)
         self.residual: Vec = np.zeros(n)
+        self.wrench: Vec | None = None
 
     @classmethod
     def hold(cls, q: Sequence[float] | Vec) -> Reference:
@@ -86,6 +90,8 @@ class Reference:
             ok = ok and bool(np.isfinite(self.tau_ff).all())
         if self.x is not None:
             ok = ok and bool(np.isfinite(self.x).all() and np.isfinite(self.xd).all() and np.isfinite(self.xdd).all())
+        if self.wrench is not None:
+            ok = ok and bool(np.isfinite(self.wrench).all())
         return ok
 
 
