@@ -183,6 +183,25 @@ def rpy_matrix(rpy: ArrayLike) -> Mat:
     ])
 
 
+def expm(A: ArrayLike) -> Mat:
+    """Matrix exponential by scaling and squaring of a 20-term Taylor series (small dense matrices).
+
+    Accurate to round-off for the few-by-few matrices of a discretised impedance/admittance model.
+    """
+    Aa = _mat(A, "A")
+    norm = float(np.abs(Aa).sum(axis=1).max()) if Aa.size else 0.0
+    s = max(0, int(np.ceil(np.log2(norm))) + 1) if norm > 0.5 else 0
+    X = Aa / (2.0 ** s)
+    E = np.eye(Aa.shape[0])
+    term = np.eye(Aa.shape[0])
+    for k in range(1, 21):
+        term = term @ X / k
+        E = E + term
+    for _ in range(s):
+        E = E @ E
+    return E
+
+
 def plane_stiffness(normal: ArrayLike, k: float) -> Mat:
     """Stiffness matrix k n nᵀ of a frictionless plane with unit normal n (stiff only along n)."""
     nv = np.asarray(normal, dtype=float)

@@ -60,9 +60,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.linalg import expm
 
-from rc2_control.interaction import rpy_matrix, selection_matrices, weighted_pinv
+from rc2_control.interaction import expm, rpy_matrix, selection_matrices, weighted_pinv
 from rc2_control.laws.base import Law, Reference, Vec, per_joint, register
 from rc2_control.laws.cartesian import task_rows
 from rc2_control.model import RobotModel
@@ -294,7 +293,7 @@ class Admittance(_Interaction):
     """Admittance control: M_a ë_c + D_a ė_c + K_a e_c = F_r, r_c = r_d + e_c tracked by a position loop.
 
     The admittance model is integrated exactly for a force held constant over each period
-    (zero-order hold, ``scipy.linalg.expm``), so that e_c at the sample times is the model's exact
+    (zero-order hold, :func:`rc2_control.interaction.expm`), so that e_c at the sample times is the model's exact
     response. The inner loop is Cartesian feedback linearisation with force compensation:
     a = r̈_c + K_D (ṙ_c - ṙ) + K_P (r_c - r), u = M̂ J#(a - J̇ q̇) + n̂ - Jᵀ F_r.
 
