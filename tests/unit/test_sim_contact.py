@@ -185,27 +185,38 @@ def test_no_environment_no_contact_and_bad_configurations_are_refused() -> None:
         Simulation(URDF, environment=Environment((Surface("f", "plane"),), (ContactPoint("nope"),)))
 
 
-def test_pybullet_contact_model_pushes_back_with_about_its_stiffness(model) -> None:
-    """pybullet's own contact (contactStiffness/contactDamping): a 30 N push on a wall settles near 30 / K_E deep.
+def test_pybullet_contact_model_balances_the_push_with_about_its_stiffness(model) -> None:
+    """pybullet's own contact (contactStiffness/contactDamping) on a wall, under a 30 N push at the tip.
 
-    pybullet resolves the contact of link2's collision box (its corner, not the tip point) with its
-    own solver, so only the order of magnitude is a closed form: the steady normal force equals the
-    push (10 %: the box corner's lever arm and the solver's split between points), and the reported
-    penetration is within a factor 2 of F / K_E.
+    pybullet touches link2's collision box at its corners (not at the tip point) with a spring per
+    contact point, so the closed forms are: static equilibrium of the joint torques,
+    Σ J_ciᵀ f_i = -Jᵀ f_push (the push is gravity-compensated, a spring holds the height), and each point's f_i / δ_i of the
+    order of K_E (its solver's error reduction makes it differ: measured 0.8-0.9 K_E).
     """
     p = model.fk(Q0)[:3, 3]
     # a wall (outward normal -x) 2 cm short of the tip: only the end of link2 can reach it
     wall = Surface("wall", "plane", position=(p[0] - 0.02, 0.0, 0.0), rpy=(0.0, -math.pi / 2, 0.0), stiffness=K_E,
                    damping=200.0)
     env = Environment((wall,), model="pybullet")
-    push = np.array([30.0, 0.0, 0.0])
+
+    def push(q: np.ndarray) -> np.ndarray:  # 30 N into the wall, a 500 N/m spring holding the height
+        return np.array([30.0, 0.0, 500.0 * (p[2] - model.fk(q)[2, 3])])
+
     with Simulation(URDF, initial_position=Q0, environment=env, ft_sensor=ForceTorqueSensor("link2")) as sim:
-        for _ in range(1500):
+        for _ in range(3000):  # the arm's slow rotation about the contact has settled by 3 s (measured)
             J = model.jacobian(sim.q)[:3]
-            sim.step(model.gravity(sim.q) + J.T @ push - 2.0 * sim.qd)
+            sim.step(model.gravity(sim.q) + J.T @ push(sim.q) - 5.0 * sim.qd)
         contacts = sim.current_contacts()
-        assert contacts, "the arm must have reached the floor"
-        fx = -sum(float(c.force[0]) for c in contacts)
-        assert abs(fx - 30.0) < 3.0
-        depth = max(c.penetration for c in contacts)
-        assert 0.5 * 30.0 / K_E < depth < 2.0 * 30.0 / K_E
+        assert contacts, "the arm must have reached the wall"
+        q = sim.q
+        assert np.linalg.norm(sim.qd) < 1e-3  # at rest
+    J2 = model.jacobian(q, "link2")
+    o2 = model.fk(q, "link2")[:3, 3]
+    tau_c = np.zeros(2)
+    for c in contacts:
+        Jc = J2[:3] - np.cross(c.point - o2, J2[3:].T).T  # v_p = v_o + ω x (p - o)
+        tau_c += Jc.T @ c.force
+        assert 0.5 * K_E < np.linalg.norm(c.force) / c.penetration < 1.5 * K_E
+    # residual motion at rest (|qd| < 1e-3 rad/s through the 2 N m s/rad damping) and pybullet's
+    # single-precision geometry: 0.05 N m
+    np.testing.assert_allclose(tau_c, -model.jacobian(q)[:3].T @ push(q), atol=0.05)
