@@ -91,7 +91,10 @@ def wall(p_tip: np.ndarray, gap: float, pitch: float = -math.pi / 2 + 0.3, dampi
 
 # ------------------------------------------------------------------ formalism
 def test_weighted_pseudo_inverse_and_least_squares_force_parameters() -> None:
-    """S# S = I; λ = (S_fᵀ W S_f)⁻¹ S_fᵀ W h_e minimises the W-norm; for h_e in R(S_f) it is W-independent (003 ch. 9)."""
+    """S# S = I; λ = (S_fᵀ W S_f)⁻¹ S_fᵀ W h_e minimises the W-norm; W-independent for h_e in R(S_f).
+
+    003 ch. 9 (the least-squares force parameters).
+    """
     rng = np.random.default_rng(0)
     S = rng.normal(size=(6, 2))
     A = rng.normal(size=(6, 6))
@@ -207,7 +210,7 @@ def fit_second_order(e: np.ndarray, dt: float) -> tuple[float, float]:
 
 
 def test_impedance_free_space_step_response_has_the_designed_wn_and_zeta(model) -> None:
-    """002 eq. (141) in free space: M_m ë + D_m ė + K_m e = 0 per axis; the fitted ω_n, ζ are the designed ones (5 %)."""
+    """002 eq. (141) in free space: M_m ë + D_m ė + K_m e = 0 per axis; fitted ω_n, ζ = the designed ones (5 %)."""
     wn, zeta = (10.0, 14.0), (0.5, 0.3)
     mass = (2.0, 3.0)
     km = tuple(m * w**2 for m, w in zip(mass, wn))

@@ -190,8 +190,8 @@ def test_pybullet_contact_model_balances_the_push_with_about_its_stiffness(model
 
     pybullet touches link2's collision box at its corners (not at the tip point) with a spring per
     contact point, so the closed forms are: static equilibrium of the joint torques,
-    Σ J_ciᵀ f_i = -Jᵀ f_push (the push is gravity-compensated, a spring holds the height), and each point's f_i / δ_i of the
-    order of K_E (its solver's error reduction makes it differ: measured 0.8-0.9 K_E).
+    Σ J_ciᵀ f_i = -Jᵀ f_push (the push is gravity-compensated, a spring holds the height), and each
+    point's f_i / δ_i of the order of K_E (its solver's error reduction makes it differ: measured 0.8-0.9 K_E).
     """
     p = model.fk(Q0)[:3, 3]
     # a wall (outward normal -x) 2 cm short of the tip: only the end of link2 can reach it
