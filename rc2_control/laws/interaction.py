@@ -90,14 +90,16 @@ class _Interaction(Law):
         self.force = np.zeros(self.m)  # last measured F_r on the task rows, world axes [N]
         self.n_saturated = 0
         self._t_prev: float | None = None
+        self._T_ee = np.eye(4)  # end-effector pose of the current step (set by kinematics)
 
     def vec(self, values: tuple[float, ...], what: str) -> Vec:
         """A per-task-axis gain vector (one value = every axis)."""
         return per_joint(values, self.m, f"{self.name}: gains.{what} (per task axis)")
 
     def kinematics(self, q: Vec, qd: Vec) -> tuple[Vec, Vec, Vec]:
-        """(r, ṙ, J) on the task rows."""
-        p = self.model.fk(q)[:3, 3][self.rows]
+        """(r, ṙ, J) on the task rows (call it before :meth:`measured_force`: it keeps the end-effector pose)."""
+        self._T_ee = self.model.fk(q)
+        p = self._T_ee[:3, 3][self.rows]
         J = self.model.jacobian(q)[:3][self.rows, :]
         return p, J @ qd, J
 
@@ -111,7 +113,7 @@ class _Interaction(Law):
         if w.shape != (6,):
             raise ValueError(f"law {self.name}: ref.wrench must have 6 entries, got {w.shape}")
         if self.sensor_frame == self.model.ee_frame:
-            R = self.model.fk(q)[:3, :3]
+            R = self._T_ee[:3, :3]
         else:
             R = self.model.fk(q, self.sensor_frame)[:3, :3]
         self.force[:] = (R @ w[:3])[self.rows]
