@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from rc2_core.params import param
 from rc2_sim.camera import rpy_to_matrix
 
 Vec = NDArray[np.float64]
@@ -261,3 +262,98 @@ def wrench_in_frame(T_world_frame: NDArray[np.float64], contacts: Sequence[Conta
         f += c.force
         m += np.cross(c.point - o, c.force)
     return np.concatenate([R.T @ f, R.T @ m])
+
+
+# --- parameters of the simulator node (pure: dataclasses + builders; the node only declares them) --------------
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Compliant environment (``contact.*``); each surface is configured under ``contact.surface.<name>.*``."""
+
+    model: str = param("explicit", "contact model: explicit (f = K_e δ + D_e δ̇ along the normal, applied as an "
+                       "external force) | pybullet (pybullet's contact with contactStiffness/contactDamping)",
+                       choices=CONTACT_MODELS)
+    surfaces: tuple[str, ...] = param((), "names of the compliant surfaces, each under contact.surface.<name>.*")
+    links: tuple[str, ...] = param((), "robot contact points (explicit model): link names ('' list = the 'tip' "
+                                   "frame)")
+    offsets: tuple[float, ...] = param((), "contact point offsets in their links, 3 values per link [m] "
+                                       "(empty = the link origins)")
+
+
+@dataclass(frozen=True)
+class SurfaceParams:
+    """One compliant surface (``contact.surface.<name>.*``)."""
+
+    shape: str = param("plane", "plane | box | sphere (a plane's outward normal is its local +z)",
+                       choices=SURFACE_SHAPES)
+    position: tuple[float, ...] = param((0.0, 0.0, 0.0), "plane: a point of the undeformed plane; box/sphere: "
+                                        "centre, world xyz [m]")
+    rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "orientation roll-pitch-yaw in the world [rad]")
+    size: tuple[float, ...] = param((0.1, 0.1, 0.1), "box full sizes xyz [m]", low=0.0)
+    radius: float = param(0.05, "sphere radius [m]", low=0.0)
+    stiffness: float = param(5000.0, "stiffness K_e along the normal [N/m]", low=0.0)
+    damping: float = param(0.0, "damping D_e along the normal [N s/m]", low=0.0)
+    friction: float = param(0.0, "Coulomb friction coefficient", low=0.0)
+
+
+@dataclass(frozen=True)
+class FtSensorParams:
+    """Force/torque sensor (``ft_sensor.*``); published on ft_sensor/wrench with every state."""
+
+    link: str = param("", "link the sensor is fixed to ('' = no sensor)")
+    xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "sensor frame position in the link [m]")
+    rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "sensor frame roll-pitch-yaw in the link [rad]")
+    bias: tuple[float, ...] = param((), "constant bias fx fy fz mx my mz [N, N m] (empty = none)")
+    noise_force: float = param(0.0, "white noise standard deviation per force axis [N]", low=0.0)
+    noise_torque: float = param(0.0, "white noise standard deviation per moment axis [N m]", low=0.0)
+    seed: int = param(0, "noise seed", low=0)
+
+
+def _three(values: Sequence[float], what: str) -> tuple[float, float, float]:
+    if len(values) != 3:
+        raise ValueError(f"{what} must have 3 values, got {list(values)}")
+    return _vec3(values, what)
+
+
+def build_environment(cp: ContactParams, surfaces: dict[str, SurfaceParams]) -> Environment | None:
+    """The :class:`Environment` of the node's ``contact.*`` parameters (None when no surface is named).
+
+    Raises:
+        ValueError: a surface named in ``contact.surfaces`` without parameters, bad sizes (names the key).
+    """
+    if not cp.surfaces:
+        return None
+    out = []
+    for name in cp.surfaces:
+        if name not in surfaces:
+            raise ValueError(f"contact.surfaces names '{name}' but contact.surface.{name}.* is not configured")
+        s = surfaces[name]
+        pre = f"contact.surface.{name}."
+        out.append(Surface(name, s.shape, _three(s.position, pre + "position"), _three(s.rpy, pre + "rpy"),
+                           _three(s.size, pre + "size"), s.radius, s.stiffness, s.damping, s.friction))
+    if cp.offsets and len(cp.offsets) != 3 * len(cp.links):
+        raise ValueError(f"contact.offsets needs 3 values per contact link ({3 * len(cp.links)}), "
+                         f"got {len(cp.offsets)}")
+    points = tuple(ContactPoint(link, _three(cp.offsets[3 * i:3 * i + 3], "contact.offsets") if cp.offsets
+                                else (0.0, 0.0, 0.0)) for i, link in enumerate(cp.links))
+    return Environment(tuple(out), points, cp.model)
+
+
+def build_ft_sensor(p: FtSensorParams) -> ForceTorqueSensor | None:
+    """The :class:`ForceTorqueSensor` of the node's ``ft_sensor.*`` parameters (None when ``link`` is '')."""
+    if not p.link:
+        return None
+    return ForceTorqueSensor(p.link, _three(p.xyz, "ft_sensor.xyz"), _three(p.rpy, "ft_sensor.rpy"), tuple(p.bias),
+                             p.noise_force, p.noise_torque, p.seed)
+
+
+def contact_summary(contacts: Sequence[Contact]) -> tuple[str, Vec, Vec]:
+    """(surface, total force on the robot (world) [N], point of the largest contact force (world) [m]).
+
+    ("", zeros, zeros) without contact: what ``ground_truth/contact`` carries.
+    """
+    if not contacts:
+        return "", np.zeros(3), np.zeros(3)
+    total = np.sum([c.force for c in contacts], axis=0)
+    big = max(contacts, key=lambda c: float(np.linalg.norm(c.force)))
+    return big.surface, total, big.point.copy()

@@ -14,7 +14,19 @@ import pytest
 
 from rc2_control.model import RobotModel
 from rc2_core.robots import load_robot_spec
-from rc2_sim.contact import ContactPoint, Environment, ForceTorqueSensor, Surface, explicit_force
+from rc2_sim.contact import (
+    ContactParams,
+    ContactPoint,
+    Environment,
+    ForceTorqueSensor,
+    FtSensorParams,
+    Surface,
+    SurfaceParams,
+    build_environment,
+    build_ft_sensor,
+    contact_summary,
+    explicit_force,
+)
 from rc2_sim.physics import Simulation
 
 URDF = load_robot_spec("planar_2r").urdf_path
@@ -220,3 +232,32 @@ def test_pybullet_contact_model_balances_the_push_with_about_its_stiffness(model
     # residual motion at rest (|qd| < 1e-3 rad/s through the 2 N m s/rad damping) and pybullet's
     # single-precision geometry: 0.05 N m
     np.testing.assert_allclose(tau_c, -model.jacobian(q)[:3].T @ push(q), atol=0.05)
+
+
+def test_node_parameters_build_the_environment_and_the_sensor() -> None:
+    """The sim node's contact.* / contact.surface.<name>.* / ft_sensor.* groups build the same objects."""
+    cp = ContactParams(surfaces=("wall",), links=("tip", "link2"), offsets=(0.0, 0.0, 0.0, 0.3, 0.0, 0.0))
+    sp = SurfaceParams(position=(1.5, 0.0, 0.0), rpy=(0.0, -math.pi / 2, 0.0), stiffness=3000.0, damping=5.0)
+    env = build_environment(cp, {"wall": sp})
+    assert env is not None and env.model == "explicit"
+    assert env.surfaces[0] == Surface("wall", "plane", (1.5, 0.0, 0.0), (0.0, -math.pi / 2, 0.0), stiffness=3000.0,
+                                      damping=5.0)
+    assert env.points == (ContactPoint("tip"), ContactPoint("link2", (0.3, 0.0, 0.0)))
+    assert build_environment(ContactParams(), {}) is None
+    with pytest.raises(ValueError, match=r"contact\.surface\.nope"):
+        build_environment(ContactParams(surfaces=("nope",)), {})
+    with pytest.raises(ValueError, match="3 values per contact link"):
+        build_environment(ContactParams(surfaces=("wall",), links=("tip",), offsets=(1.0,)), {"wall": sp})
+    assert build_ft_sensor(FtSensorParams()) is None
+    assert build_ft_sensor(FtSensorParams(link="tip", noise_force=0.1)) == ForceTorqueSensor("tip", noise_force=0.1)
+
+
+def test_contact_summary_is_the_total_force_at_the_strongest_point(model) -> None:
+    p = model.fk(Q0)[:3, 3]
+    with Simulation(URDF, initial_position=Q0, environment=Environment((_wall(p, 0.01),))) as sim:
+        contacts = sim.current_contacts()
+    surface, force, point = contact_summary(contacts)
+    assert surface == "wall"
+    np.testing.assert_allclose(force, contacts[0].force, atol=IDENTITY_TOL)
+    np.testing.assert_allclose(point, contacts[0].point, atol=IDENTITY_TOL)
+    assert contact_summary([])[0] == ""
