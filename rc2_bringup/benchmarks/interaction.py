@@ -107,7 +107,9 @@ def run_hybrid_p910(duration: float = 2.5) -> dict[str, float]:
     alpha, v_max, ramp, lam_d = math.pi / 4, 0.1, 0.5, -50.0
     q0 = _p910_start()
     plane = Surface("plane", "plane", position=(1.0, 0.0, 0.0), rpy=(0.0, -alpha, 0.0), stiffness=5000.0)
-    g = LAWS["hybrid_force_velocity"].Gains(contact_rpy=(0.0, -alpha, 0.0), force=(lam_d,), stiffness=5000.0)
+    # the task's velocity profile from the gains (cosine ramp to v_max over `ramp`), as a scenario would give it
+    g = LAWS["hybrid_force_velocity"].Gains(contact_rpy=(0.0, -alpha, 0.0), force=(lam_d,), stiffness=5000.0,
+                                            velocity=(v_max,), ramp_s=ramp)
     law = make_law("hybrid_force_velocity", model, g)
     ref = Reference(2)
     ref.x = model.fk(q0)[:3, 3]
@@ -119,13 +121,7 @@ def run_hybrid_p910(duration: float = 2.5) -> dict[str, float]:
                     ft_sensor=ForceTorqueSensor("tip")) as sim:
         for _ in range(round(duration / sim.dt)):
             t = sim.t
-            if t < ramp:
-                v = 0.5 * v_max * (1 - math.cos(math.pi * t / ramp))
-                a = 0.5 * v_max * math.pi / ramp * math.sin(math.pi * t / ramp)
-            else:
-                v, a = v_max, 0.0
-            ref.xd[:] = v * x_c
-            ref.xdd[:] = a * x_c
+            v = 0.5 * v_max * (1 - math.cos(math.pi * t / ramp)) if t < ramp else v_max
             ref.wrench = sim.ft_wrench()
             u = law.step(t, sim.q, sim.qd, ref)
             f = sum((c.force for c in sim.current_contacts()), np.zeros(3))

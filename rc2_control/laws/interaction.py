@@ -456,6 +456,9 @@ class HybridGains:
     ki_v: float = param(100.0, "velocity loop k_Iν [1/s^2]", low=0.0)
     kd_f: float = param(16.0, "force loop k_Dλ [1/s]", low=0.0)
     kp_f: float = param(100.0, "force loop k_Pλ [1/s^2]", low=0.0)
+    velocity: tuple[float, ...] = param((0.0,), "desired velocity ν_d per motion axis, added to the reference's "
+                                        "[m/s] (reached with a cosine ramp of ramp_s from the first step)")
+    ramp_s: float = param(0.5, "duration of the cosine ramp of gains.velocity [s]", low=0.0)
     axes: str = _field_axes()
     sensor_frame: str = param("", _SENSOR)
     damping: float = param(1e-6, "damped least squares λ of J# [m]", low=0.0)
@@ -481,8 +484,9 @@ class _TaskFrame(_Interaction):
 class HybridForceVelocity(_TaskFrame):
     """Hybrid force/velocity control on a compliant surface (002 §18.2; 003 Problems 9.9-9.10), see module doc.
 
-    ν_d = S_v# ṙ_d and ν̇_d = S_v# r̈_d come from the Cartesian reference (ref.x is unused);
-    λ_d = ``force`` is constant. With k_Pν = 16, k_Iν = 100 the velocity error obeys
+    ν_d = S_v# ṙ_d + ν_g and ν̇_d = S_v# r̈_d + ν̇_g come from the Cartesian reference (ref.x is
+    unused) plus the task's own profile ν_g of ``velocity`` (cosine ramp over ``ramp_s``); λ_d =
+    ``force`` is constant. With k_Pν = 16, k_Iν = 100 the velocity error obeys
     ë + 16 ė + 100 e = 0 (ω_n = 10 rad/s, ζ = 0.8, 003 P9.10); with k_Dλ = 16, k_Pλ = 100 the
     force error obeys the same equation on the exact model with the exact k_e.
 
@@ -497,6 +501,21 @@ class HybridForceVelocity(_TaskFrame):
         self._setup()
         self._setup_frame()
         self.sigma = np.zeros(self.S_v.shape[1])
+        mv = self.S_v.shape[1]
+        self.nu_task = per_joint(self.gains.velocity, mv, f"{self.name}: gains.velocity (per motion axis)") if mv \
+            else np.zeros(0)
+        self._t0: float | None = None
+
+    def task_velocity(self, t: float) -> tuple[Vec, Vec]:
+        """(ν_d, ν̇_d) of gains.velocity: a cosine ramp over ramp_s from the first step, then constant."""
+        if self._t0 is None:
+            self._t0 = t
+        tau, T = t - self._t0, self.gains.ramp_s
+        if T <= 0.0 or tau >= T:
+            return self.nu_task, 0.0 * self.nu_task
+        s = 0.5 * (1.0 - np.cos(np.pi * tau / T))
+        sd = 0.5 * np.pi / T * np.sin(np.pi * tau / T)
+        return s * self.nu_task, sd * self.nu_task
 
     def step(self, t: float, q: Vec, qd: Vec, ref: Reference) -> Vec:
         g = self.gains
@@ -504,12 +523,13 @@ class HybridForceVelocity(_TaskFrame):
         _r, rd, J = self.kinematics(q, qd)
         F = self.measured_force(q, ref)
         xd, xdd = ref.xd[self.rows], ref.xdd[self.rows]
-        nu_d = self.Sv_pinv @ xd
+        nu_g, nud_g = self.task_velocity(t)
+        nu_d = self.Sv_pinv @ xd + nu_g
         self.nu[:] = self.Sv_pinv @ rd
         self.sigma += dt * (nu_d - self.nu)
         self.lam[:] = self.Sf_pinv @ (-F)
         lam_dot = g.stiffness * (self.Sf_pinv @ rd)
-        alpha_nu = self.Sv_pinv @ xdd + g.kp_v * (nu_d - self.nu) + g.ki_v * self.sigma
+        alpha_nu = self.Sv_pinv @ xdd + nud_g + g.kp_v * (nu_d - self.nu) + g.ki_v * self.sigma
         f_lam = -g.kd_f * lam_dot + g.kp_f * (self.lambda_d - self.lam)
         a = self.S_v @ alpha_nu + self.S_f @ (f_lam / g.stiffness)
         return self.linearize(q, qd, J, a, F)
@@ -517,6 +537,7 @@ class HybridForceVelocity(_TaskFrame):
     def reset(self) -> None:
         super().reset()
         self.sigma.fill(0.0)
+        self._t0 = None
 
     def status(self) -> dict[str, float]:
         return {"lambda": float(self.lam[0]) if self.k else 0.0, "saturated_steps": float(self.n_saturated)}

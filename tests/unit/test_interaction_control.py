@@ -281,6 +281,43 @@ def test_hybrid_force_velocity_003_p9_10(model) -> None:
     assert np.abs(res["u"]).max() < 100.0  # within the URDF effort limit
 
 
+def test_hybrid_velocity_from_gains_equals_velocity_from_the_reference(model) -> None:
+    """gains.velocity with its cosine ramp gives the same commands as the same profile in ref.xd/xdd."""
+    base = {"contact_rpy": (0.0, -P910_ALPHA, 0.0), "force": (-50.0,)}
+    G = LAWS["hybrid_force_velocity"].Gains
+    by_ref = make_law("hybrid_force_velocity", model, G(**base))
+    by_gains = make_law("hybrid_force_velocity", model, G(**base, velocity=(P910_V,), ramp_s=P910_RAMP))
+    rng = np.random.default_rng(4)
+    r1, r2 = Reference(2), Reference(2)
+    r1.x = r2.x = np.zeros(3)
+    for k in range(700):
+        t = k * DT
+        q, qd = p910_start() + rng.uniform(-0.05, 0.05, 2), rng.uniform(-0.2, 0.2, 2)
+        r1.wrench = r2.wrench = rng.uniform(-60, 60, 6)
+        p910_velocity(t, r1)
+        np.testing.assert_allclose(by_ref.step(t, q, qd, r1), by_gains.step(t, q, qd, r2), atol=1e-9)
+
+
+def test_hybrid_with_a_one_sample_old_wrench_still_settles(model) -> None:
+    """A controller that pairs each state with the previous state's wrench (1 ms late, no stamp match)
+    still brings the force to -50 N within 1 %: the delay is 1/60 of the force loop's time constant."""
+    q0 = p910_start()
+    plane = Surface("plane", "plane", position=(1.0, 0.0, 0.0), rpy=(0.0, -P910_ALPHA, 0.0), stiffness=K_E)
+    law = make_law("hybrid_force_velocity", model, LAWS["hybrid_force_velocity"].Gains(
+        contact_rpy=(0.0, -P910_ALPHA, 0.0), force=(-50.0,), velocity=(P910_V,), ramp_s=P910_RAMP))
+    ref = Reference(2)
+    ref.x = np.zeros(3)
+    with Simulation(URDF, initial_position=q0, environment=Environment((plane,)),
+                    ft_sensor=ForceTorqueSensor("tip")) as sim:
+        old = sim.ft_wrench()
+        for _ in range(2000):
+            ref.wrench = old
+            old = sim.ft_wrench()
+            sim.step(law.step(sim.t, sim.q, sim.qd, ref))
+        lam = -float(sum(c.force for c in sim.current_contacts()) @ plane.rotation[:, 2])
+    assert abs(lam + 50.0) < 0.5
+
+
 # ------------------------------------------------------------------ admittance model
 def test_admittance_reference_is_displaced_as_the_model_predicts(model) -> None:
     """A constant measured force F: e_c(t) = F/K_a [1 - e^{-ζω t} (cos ω_d t + ζω/ω_d sin ω_d t)] at every sample."""
