@@ -347,13 +347,21 @@ def build_ft_sensor(p: FtSensorParams) -> ForceTorqueSensor | None:
                              p.noise_force, p.noise_torque, p.seed)
 
 
-def contact_summary(contacts: Sequence[Contact]) -> tuple[str, Vec, Vec]:
-    """(surface, total force on the robot (world) [N], point of the largest contact force (world) [m]).
+def contact_summary(contacts: Sequence[Contact]) -> tuple[str, Vec, Vec, Vec]:
+    """What ``ground_truth/contact`` carries: the contact wrench reduced to the strongest contact point.
 
-    ("", zeros, zeros) without contact: what ``ground_truth/contact`` carries.
+    Returns:
+        (surface of the largest contact force ("" without contact), total force on the robot (world)
+        [N], moment about that point Σ (p_i - p) x f_i (world; zero for a single contact) [N m],
+        the point p (world) [m]).
     """
     if not contacts:
-        return "", np.zeros(3), np.zeros(3)
-    total = np.sum([c.force for c in contacts], axis=0)
+        return "", np.zeros(3), np.zeros(3), np.zeros(3)
     big = max(contacts, key=lambda c: float(np.linalg.norm(c.force)))
-    return big.surface, total, big.point.copy()
+    p = big.point.copy()
+    total = np.zeros(3)
+    moment = np.zeros(3)
+    for c in contacts:
+        total += c.force
+        moment += np.cross(c.point - p, c.force)
+    return big.surface, total, moment, p

@@ -57,7 +57,7 @@ References:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -75,9 +75,14 @@ def _field_axes() -> Any:
 
 
 class _Interaction(Law):
-    """Shared task-space machinery: kinematics, measured force, linearisation, anti-windup counting."""
+    """Shared task-space machinery: kinematics, measured force, linearisation, anti-windup counting.
+
+    ``uses_wrench`` tells the controller node that the law reads ``ref.wrench`` (it then pairs each
+    state with the ft_sensor/wrench of the same stamp).
+    """
 
     cartesian = True
+    uses_wrench: ClassVar[bool] = True
 
     def _setup(self) -> None:
         g = self.gains
@@ -182,6 +187,7 @@ class ActiveCompliance(_Interaction):
     """u = ĝ(q) + Jᵀ [K_m (r_d - r) + D_m (ṙ_d - ṙ)], 002 eq. (146) (RCC equivalent, §17.3.1)."""
 
     Gains = ComplianceGains
+    uses_wrench = False
 
     def __init__(self, model: RobotModel, gains: ComplianceGains | None = None) -> None:
         super().__init__(model, gains)
@@ -222,6 +228,7 @@ class ImpedanceNatural(_Interaction):
     """
 
     Gains = ImpedanceGains
+    uses_wrench = False
 
     def __init__(self, model: RobotModel, gains: ImpedanceGains | None = None) -> None:
         super().__init__(model, gains)

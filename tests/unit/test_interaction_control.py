@@ -172,6 +172,20 @@ def test_interaction_laws_are_registered_cartesian_torque_laws(model) -> None:
     assert not ref.is_finite()
 
 
+@pytest.mark.parametrize("name", INTERACTION_LAWS)
+def test_uses_wrench_says_whether_the_command_depends_on_the_measured_wrench(model, name) -> None:
+    """The node pairs states with wrenches only for laws that read them: the flag must be true."""
+    outs = []
+    for w in (np.zeros(6), np.array([10.0, 0.0, -7.0, 0.0, 0.0, 0.0])):
+        law = make_law(name, model)
+        ref = Reference(2)
+        ref.x = model.fk(Q0)[:3, 3] + 0.01
+        ref.wrench = w
+        law.step(0.0, Q0, np.zeros(2), ref)
+        outs.append(law.step(DT, Q0, np.array([0.1, -0.1]), ref).copy())
+    assert (not np.allclose(outs[0], outs[1], atol=1e-9)) == LAWS[name].uses_wrench  # type: ignore[attr-defined]
+
+
 # ------------------------------------------------------------------ impedance: rest position r_E
 @pytest.mark.parametrize("name", ["active_compliance", "impedance_natural", "impedance", "admittance"])
 def test_steady_contact_position_is_r_E(model, name) -> None:

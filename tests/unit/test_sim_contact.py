@@ -256,8 +256,9 @@ def test_contact_summary_is_the_total_force_at_the_strongest_point(model) -> Non
     p = model.fk(Q0)[:3, 3]
     with Simulation(URDF, initial_position=Q0, environment=Environment((_wall(p, 0.01),))) as sim:
         contacts = sim.current_contacts()
-    surface, force, point = contact_summary(contacts)
+    surface, force, moment, point = contact_summary(contacts)
     assert surface == "wall"
     np.testing.assert_allclose(force, contacts[0].force, atol=IDENTITY_TOL)
+    np.testing.assert_allclose(moment, 0.0, atol=IDENTITY_TOL)
     np.testing.assert_allclose(point, contacts[0].point, atol=IDENTITY_TOL)
     assert contact_summary([])[0] == ""
