@@ -274,8 +274,8 @@ class ContactParams:
                        "external force) | pybullet (pybullet's contact with contactStiffness/contactDamping)",
                        choices=CONTACT_MODELS)
     surfaces: tuple[str, ...] = param((), "names of the compliant surfaces, each under contact.surface.<name>.*")
-    links: tuple[str, ...] = param((), "robot contact points (explicit model): link names ('' list = the 'tip' "
-                                   "frame)")
+    links: tuple[str, ...] = param((), "robot contact points (explicit model): link names (empty = the "
+                                   "robot's end-effector frame)")
     offsets: tuple[float, ...] = param((), "contact point offsets in their links, 3 values per link [m] "
                                        "(empty = the link origins)")
 
@@ -315,8 +315,12 @@ def _three(values: Sequence[float], what: str) -> tuple[float, float, float]:
     return _vec3(values, what)
 
 
-def build_environment(cp: ContactParams, surfaces: dict[str, SurfaceParams]) -> Environment | None:
+def build_environment(cp: ContactParams, surfaces: dict[str, SurfaceParams],
+                      default_link: str = "tip") -> Environment | None:
     """The :class:`Environment` of the node's ``contact.*`` parameters (None when no surface is named).
+
+    ``default_link`` is the contact point when ``contact.links`` is empty (the node passes the
+    robot's end-effector frame, e.g. ``tool`` for iiwa7).
 
     Raises:
         ValueError: a surface named in ``contact.surfaces`` without parameters, bad sizes (names the key).
@@ -336,6 +340,8 @@ def build_environment(cp: ContactParams, surfaces: dict[str, SurfaceParams]) -> 
                          f"got {len(cp.offsets)}")
     points = tuple(ContactPoint(link, _three(cp.offsets[3 * i:3 * i + 3], "contact.offsets") if cp.offsets
                                 else (0.0, 0.0, 0.0)) for i, link in enumerate(cp.links))
+    if not points:
+        points = (ContactPoint(default_link),)
     return Environment(tuple(out), points, cp.model)
 
 

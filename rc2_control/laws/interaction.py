@@ -184,7 +184,10 @@ class ComplianceGains:
 
 @register("active_compliance")
 class ActiveCompliance(_Interaction):
-    """u = ĝ(q) + Jᵀ [K_m (r_d - r) + D_m (ṙ_d - ṙ)], 002 eq. (146) (RCC equivalent, §17.3.1)."""
+    """u = ĝ(q) + Jᵀ [K_m (r_d - r) + D_m (ṙ_d - ṙ)], 002 eq. (146) (RCC equivalent, §17.3.1).
+
+    For a redundant arm the self-motion is damped by -(I - Jᵀ J#ᵀ) kd_null q̇ (no effect on the task).
+    """
 
     Gains = ComplianceGains
     uses_wrench = False
@@ -201,6 +204,8 @@ class ActiveCompliance(_Interaction):
         self.feedforward[:] = self.model.gravity(q)
         u = J.T @ (self.km * (x - r) + self.dm * (xd - rd))
         u += self.feedforward
+        if self.m < self.n:  # damp the self-motion of a redundant arm: -(I - Jᵀ J#ᵀ) kd_null q̇
+            u -= (self._eye_n - J.T @ self.pinv(J).T) @ (self.gains.kd_null * qd)
         return u
 
 

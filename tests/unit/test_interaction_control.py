@@ -30,7 +30,7 @@ from rc2_control.interaction import (
 from rc2_control.laws import LAWS, Law, Reference, make_law
 from rc2_control.model import RobotModel
 from rc2_core.robots import load_robot_spec
-from rc2_sim.contact import Environment, ForceTorqueSensor, Surface
+from rc2_sim.contact import ContactPoint, Environment, ForceTorqueSensor, Surface
 from rc2_sim.physics import Simulation
 
 URDF = load_robot_spec("planar_2r").urdf_path
@@ -207,6 +207,29 @@ def test_steady_contact_position_is_r_E(model, name) -> None:
     assert np.linalg.norm(r_end - r_E) < R_E_TOL
     # and the contact force is the environment's K_e (r_e - r_E) along the normal
     np.testing.assert_allclose(res["force"][-1][ROWS], K_E * (n @ (np.array(w.position)[ROWS] - r_E)) * n, atol=0.5)
+
+
+def test_iiwa7_impedance_rests_at_r_E_on_a_table() -> None:
+    """7-DOF arm, 3-D position impedance (K_m = 500 N/m each axis) pressing 5 cm into a table of 5000 N/m:
+    the tool rests at r_E of 002 eq. (149) (the redundancy is damped in the null space of J)."""
+    arm = RobotModel.from_robot("iiwa7")
+    q0 = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0])
+    p0 = arm.fk(q0)[:3, 3]
+    table = Surface("table", "plane", position=(0.0, 0.0, p0[2] - 0.01), stiffness=K_E, damping=50.0)
+    r_d = p0 - np.array([0.0, 0.0, 0.05])
+    law = make_law("impedance", arm, LAWS["impedance"].Gains(kp=(500.0,)))
+    ref = Reference(7)
+    ref.x = r_d.copy()
+    env = Environment((table,), (ContactPoint(arm.ee_frame),))
+    with Simulation(load_robot_spec("iiwa7").urdf_path, initial_position=q0, environment=env,
+                    ft_sensor=ForceTorqueSensor(arm.ee_frame)) as sim:
+        for _ in range(1200):
+            ref.wrench = sim.ft_wrench()
+            sim.step(law.step(sim.t, sim.q, sim.qd, ref))
+        q_end = sim.q.copy()
+    r_E = impedance_equilibrium(500.0 * np.eye(3), plane_stiffness([0.0, 0.0, 1.0], K_E), r_d,
+                                np.array(table.position))
+    assert np.linalg.norm(arm.fk(q_end)[:3, 3] - r_E) < R_E_TOL
 
 
 # ------------------------------------------------------------------ impedance: free-space dynamics

@@ -244,6 +244,8 @@ def test_node_parameters_build_the_environment_and_the_sensor() -> None:
                                       damping=5.0)
     assert env.points == (ContactPoint("tip"), ContactPoint("link2", (0.3, 0.0, 0.0)))
     assert build_environment(ContactParams(), {}) is None
+    only = build_environment(ContactParams(surfaces=("wall",)), {"wall": sp}, default_link="tool")
+    assert only is not None and only.points == (ContactPoint("tool"),)
     with pytest.raises(ValueError, match=r"contact\.surface\.nope"):
         build_environment(ContactParams(surfaces=("nope",)), {})
     with pytest.raises(ValueError, match="3 values per contact link"):
