@@ -444,3 +444,24 @@ def test_contact_never_made_keeps_the_commands_bounded(model, name, gains, speed
         assert np.abs(r[:, 0] - p0[0]).max() < drift_bound
     if name in ("force_control", "parallel_force_position"):
         assert law.status()["saturated_steps"] > 0  # reported (the node puts it in /diagnostics)
+
+
+def test_contact_lost_at_the_edge_of_a_box_keeps_the_commands_bounded(model) -> None:
+    """Hybrid control sliding along the top of a box (0.1 m/s, -50 N) runs off its edge at x = 1.1 m:
+    the force drops to zero and the tip then moves down at the hybrid law's bounded approach speed
+    (k_Pλ / (k_e k_Dλ)) |λ_d| = 0.0625 m/s, commands within the effort limits."""
+    q0 = p910_start()  # tip at (1, 0, 0), on the box's top face
+    box = Surface("box", "box", position=(0.9, 0.0, -0.1), size=(0.4, 0.4, 0.2), stiffness=K_E)
+    law = make_law("hybrid_force_velocity", model, LAWS["hybrid_force_velocity"].Gains(
+        force=(-50.0,), velocity=(P910_V,), ramp_s=P910_RAMP))
+    res = run(law, q0, Environment((box,)), 2.5, hold(model.fk(q0)[:3, 3]))
+    x = np.array([model.fk(q)[0, 3] for q in res["q"]])
+    off = x > 1.1 + 0.02  # well past the edge
+    assert off.any() and np.all(np.linalg.norm(res["force"][off], axis=1) == 0.0)
+    on = (res["t"] > 1.0) & (x < 1.09)
+    assert np.all(np.abs(res["force"][on][:, 2] - 50.0) < 0.5)  # pressing with 50 N while on the box
+    vz = np.array([(model.jacobian(q)[:3] @ qd)[2] for q, qd in zip(res["q"], res["qd"])])
+    # off the box the normal velocity obeys v̇ = 16 (-0.0625 - v): first order, it approaches -0.0625 m/s
+    # from above without overshoot (measured max 0.0624999); 1e-4 m/s for the edge's transient
+    assert np.abs(vz).max() < 0.0625 + 1e-4
+    assert np.abs(res["u"]).max() < 100.0
