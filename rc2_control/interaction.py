@@ -202,6 +202,30 @@ def expm(A: ArrayLike) -> Mat:
     return E
 
 
+def rotation_log(R: ArrayLike) -> Vec:
+    """Rotation vector θ u of a rotation matrix (R = exp([θ u]x)), θ in [0, π].
+
+    Used as the orientation error e_o = log(R_d Rᵀ) (world axes) of a pose impedance.
+    """
+    Ra = _mat(R, "R")
+    c = float(np.clip(0.5 * (np.trace(Ra) - 1.0), -1.0, 1.0))
+    theta = float(np.arccos(c))
+    w = np.array([Ra[2, 1] - Ra[1, 2], Ra[0, 2] - Ra[2, 0], Ra[1, 0] - Ra[0, 1]])
+    if theta < 1e-6:
+        out: Vec = 0.5 * w  # sin θ ≈ θ
+        return out
+    if np.pi - theta < 1e-4:  # near π: the axis from the symmetric part
+        B = 0.5 * (Ra + np.eye(3))
+        i = int(np.argmax(np.diag(B)))
+        u = B[:, i] / np.sqrt(max(B[i, i], 1e-300))
+        if u @ w < 0:
+            u = -u
+        near_pi: Vec = theta * u / np.linalg.norm(u)
+        return near_pi
+    out = theta / (2.0 * np.sin(theta)) * w
+    return out
+
+
 def plane_stiffness(normal: ArrayLike, k: float) -> Mat:
     """Stiffness matrix k n nᵀ of a frictionless plane with unit normal n (stiff only along n)."""
     nv = np.asarray(normal, dtype=float)

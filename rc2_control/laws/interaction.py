@@ -28,6 +28,8 @@ Laws (registry names):
   M_m⁻¹ [D_m (ṙ_d - ṙ) + K_m (r_d - r) + F_r]; closed loop
   M_m (r̈ - r̈_d) + D_m (ṙ - ṙ_d) + K_m (r - r_d) = F_r (002 eq. (141)), so in free
   space ω_n = sqrt(K_m / M_m), ζ = D_m / (2 sqrt(K_m M_m)) per axis.
+- ``impedance_pose``: the same in 6-D for spatial arms (translation and orientation, the
+  orientation held at that of the first step), with the measured force and moment.
 - ``admittance``: the admittance model M_a ë_c + D_a ė_c + K_a e_c = F_r (e_c = r_c - r_d)
   turns the measured force into a compliant reference r_c (discretised exactly for a force held
   over each period), tracked by an inner position loop a = r̈_c + K_D (ṙ_c - ṙ) + K_P (r_c - r).
@@ -61,7 +63,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from rc2_control.interaction import expm, rpy_matrix, selection_matrices, weighted_pinv
+from rc2_control.interaction import expm, rotation_log, rpy_matrix, selection_matrices, weighted_pinv
 from rc2_control.laws.base import Law, Reference, Vec, per_joint, register
 from rc2_control.laws.cartesian import task_rows
 from rc2_control.model import RobotModel
@@ -283,6 +285,96 @@ class Impedance(_Interaction):
         F = self.measured_force(q, ref)
         a = xdd + (self.dm * (xd - rd) + self.km * (x - r) + F) / self.mm
         return self.linearize(q, qd, J, a, F)
+
+
+@dataclass(frozen=True)
+class PoseImpedanceGains:
+    """Desired translational and rotational impedance (diagonal) of a 6-D pose impedance."""
+
+    mass: tuple[float, ...] = param((5.0,), "apparent mass M_m per axis x, y, z [kg]", low=1e-9)
+    kd: tuple[float, ...] = param((100.0,), "damping D_m per axis [N s/m]", low=0.0)
+    kp: tuple[float, ...] = param((500.0,), "stiffness K_m per axis [N/m]", low=0.0)
+    inertia: tuple[float, ...] = param((0.5,), "apparent inertia I_m per world axis [kg m^2]", low=1e-9)
+    kd_rot: tuple[float, ...] = param((10.0,), "rotational damping D_o per axis [N m s/rad]", low=0.0)
+    kp_rot: tuple[float, ...] = param((50.0,), "rotational stiffness K_o per axis [N m/rad]", low=0.0)
+    sensor_frame: str = param("", _SENSOR)
+    damping: float = param(1e-6, "damped least squares λ of J# [m]", low=0.0)
+    kd_null: float = param(5.0, "joint damping in the null space of J (redundant arms) [1/s]", low=0.0)
+
+
+@register("impedance_pose")
+class ImpedancePose(Law):
+    """6-D impedance with force/torque measurement for spatial arms (n >= 6), 002 eqs. (140)-(142) in pose.
+
+    Translation as ``impedance`` (ref.x, ref.xd, ref.xdd); orientation held at R_d, the
+    end-effector orientation of the first step (reset() forgets it), with e_o = log(R_d Rᵀ) (world):
+
+        a_p = r̈_d + M_m⁻¹ [D_m (ṙ_d - ṙ) + K_m (r_d - r) + F_r]
+        a_o = I_m⁻¹ [K_o e_o - D_o ω + μ_r]
+        u = M̂ J#([a_p; a_o] - J̇ q̇) + n̂ - Jᵀ [F_r; μ_r]
+
+    with [F_r; μ_r] the measured wrench in world axes, moment about the end-effector origin. At rest
+    K_m (r_d - r) + F_r = 0 and K_o log(R_d Rᵀ) + μ_r = 0, i.e. R = exp([μ_r / K_o]x) R_d for a
+    uniform K_o. Meant for arms with n >= 6 joints; with fewer the 6-D task is solved in the damped
+    least-squares sense.
+    """
+
+    Gains = PoseImpedanceGains
+    cartesian = True
+    uses_wrench: ClassVar[bool] = True
+
+    def __init__(self, model: RobotModel, gains: PoseImpedanceGains | None = None) -> None:
+        super().__init__(model, gains)
+        g = self.gains
+        self.sensor_frame: str = str(g.sensor_frame) or model.ee_frame
+        model.frame_id(self.sensor_frame)
+        self.mm, self.dm, self.km = (per_joint(v, 3, f"impedance_pose: gains.{k}")
+                                     for k, v in (("mass", g.mass), ("kd", g.kd), ("kp", g.kp)))
+        self.im, self.do, self.ko = (per_joint(v, 3, f"impedance_pose: gains.{k}")
+                                     for k, v in (("inertia", g.inertia), ("kd_rot", g.kd_rot),
+                                                  ("kp_rot", g.kp_rot)))
+        self.R_d: Vec | None = None
+        self.wrench = np.zeros(6)  # last measured [F_r; μ_r] in world axes (moment about the ee origin)
+        self._eye6 = np.eye(6)
+        self._eye_n = np.eye(self.n)
+
+    def step(self, t: float, q: Vec, qd: Vec, ref: Reference) -> Vec:
+        if ref.x is None:
+            raise ValueError("law impedance_pose needs a Cartesian reference (ref.x)")
+        T = self.model.fk(q)
+        R, p = T[:3, :3], T[:3, 3]
+        if self.R_d is None:
+            self.R_d = R.copy()
+        J = self.model.jacobian(q)
+        v = J @ qd
+        w = self.wrench
+        w.fill(0.0)
+        if ref.wrench is not None:
+            ws = np.asarray(ref.wrench, dtype=float)
+            if ws.shape != (6,):
+                raise ValueError(f"law impedance_pose: ref.wrench must have 6 entries, got {ws.shape}")
+            Ts = T if self.sensor_frame == self.model.ee_frame else self.model.fk(q, self.sensor_frame)
+            Rs = Ts[:3, :3]
+            w[:3] = Rs @ ws[:3]
+            w[3:] = Rs @ ws[3:] + np.cross(Ts[:3, 3] - p, w[:3])  # moment transported to the ee origin
+        e_o = rotation_log(self.R_d @ R.T)
+        a = np.empty(6)
+        a[:3] = ref.xdd + (self.dm * (ref.xd - v[:3]) + self.km * (ref.x - p) + w[:3]) / self.mm
+        a[3:] = (self.ko * e_o - self.do * v[3:] + w[3:]) / self.im
+        lam2 = self.gains.damping ** 2
+        Jp = J.T @ np.linalg.solve(J @ J.T + lam2 * self._eye6, self._eye6)
+        qdd = Jp @ (a - self.model.jacobian_dot_qd(q, qd))
+        if self.n > 6:
+            qdd -= (self._eye_n - Jp @ J) @ (self.gains.kd_null * qd)
+        u = self.model.inverse_dynamics(q, qd, qdd)
+        u += self.fv * qd
+        self.feedforward[:] = u
+        u -= J.T @ w
+        return u
+
+    def reset(self) -> None:
+        super().reset()
+        self.R_d = None
 
 
 # ---------------------------------------------------------------------------------------- admittance

@@ -23,6 +23,7 @@ from rc2_control.interaction import (
     impedance_equilibrium,
     plane_stiffness,
     projector,
+    rotation_log,
     rpy_matrix,
     selection_matrices,
     weighted_pinv,
@@ -31,7 +32,7 @@ from rc2_control.laws import LAWS, Law, Reference, make_law
 from rc2_control.model import RobotModel
 from rc2_core.robots import load_robot_spec
 from rc2_sim.contact import ContactPoint, Environment, ForceTorqueSensor, Surface
-from rc2_sim.physics import Simulation
+from rc2_sim.physics import ExternalWrench, Simulation
 
 URDF = load_robot_spec("planar_2r").urdf_path
 ROWS = [0, 2]  # the planar arm's task rows: world x, z (the course's x, y)
@@ -40,8 +41,8 @@ Q0 = np.array([0.3, -0.6])
 K_E = 5000.0  # environment stiffness [N/m] (003 Example 9.2 / Problem 9.10 order of magnitude)
 # the issue's bound on the steady contact position; measured deviation 4e-8 m (pybullet geometry)
 R_E_TOL = 1e-4
-INTERACTION_LAWS = ("active_compliance", "impedance_natural", "impedance", "admittance", "force_control",
-                    "parallel_force_position", "hybrid_force_velocity", "force_impedance")
+INTERACTION_LAWS = ("active_compliance", "impedance_natural", "impedance", "impedance_pose", "admittance",
+                    "force_control", "parallel_force_position", "hybrid_force_velocity", "force_impedance")
 
 
 @pytest.fixture(scope="module")
@@ -465,3 +466,40 @@ def test_contact_lost_at_the_edge_of_a_box_keeps_the_commands_bounded(model) -> 
     # from above without overshoot (measured max 0.0624999); 1e-4 m/s for the edge's transient
     assert np.abs(vz).max() < 0.0625 + 1e-4
     assert np.abs(res["u"]).max() < 100.0
+
+
+def _rodrigues(w: np.ndarray) -> np.ndarray:
+    th = float(np.linalg.norm(w))
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]) / th
+    return np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
+
+
+def test_rotation_log_inverts_rodrigues() -> None:
+    rng = np.random.default_rng(2)
+    for th in (1e-8, 1e-3, 0.7, 2.5, math.pi - 1e-6):
+        u = rng.normal(size=3)
+        u /= np.linalg.norm(u)
+        np.testing.assert_allclose(rotation_log(_rodrigues(th * u)), th * u, atol=1e-6 if th > 3 else 1e-12)
+
+
+def test_pose_impedance_rests_where_stiffness_balances_the_measured_wrench() -> None:
+    """iiwa7, 6-D impedance, a constant external wrench (F, μ) applied at the tool by the simulator and
+    measured exactly: at rest r = r_d + F / K_m and R = exp([μ / K_o]x) R_d (002 eq. (141) in
+    translation and rotation, R_d the tool's initial orientation)."""
+    arm = RobotModel.from_robot("iiwa7")
+    q0 = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0])
+    T0 = arm.fk(q0)
+    law = make_law("impedance_pose", arm, LAWS["impedance_pose"].Gains(kp=(500.0,), kp_rot=(50.0,)))
+    F, mu = np.array([10.0, -5.0, 8.0]), np.array([1.0, 2.0, -1.5])
+    ref = Reference(7)
+    ref.x = T0[:3, 3].copy()
+    with Simulation(load_robot_spec("iiwa7").urdf_path, initial_position=q0) as sim:
+        sim.set_wrench("push", ExternalWrench(arm.ee_frame, tuple(F), torque=tuple(mu)))  # world frame, at the origin
+        for _ in range(1500):
+            R = arm.fk(sim.q)[:3, :3]
+            ref.wrench = np.concatenate([R.T @ F, R.T @ mu])  # an exact sensor in the tool frame
+            sim.step(law.step(sim.t, sim.q, sim.qd, ref))
+        T = arm.fk(sim.q)
+        assert np.linalg.norm(sim.qd) < 1e-4
+    np.testing.assert_allclose(T[:3, 3], T0[:3, 3] + F / 500.0, atol=R_E_TOL)
+    np.testing.assert_allclose(T[:3, :3], _rodrigues(mu / 50.0) @ T0[:3, :3], atol=1e-4)
