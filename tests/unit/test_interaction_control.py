@@ -503,3 +503,24 @@ def test_pose_impedance_rests_where_stiffness_balances_the_measured_wrench() -> 
         assert np.linalg.norm(sim.qd) < 1e-4
     np.testing.assert_allclose(T[:3, 3], T0[:3, 3] + F / 500.0, atol=R_E_TOL)
     np.testing.assert_allclose(T[:3, :3], _rodrigues(mu / 50.0) @ T0[:3, :3], atol=1e-4)
+
+
+def test_planar_3r_force_control_with_inner_position_loop_reaches_the_desired_force() -> None:
+    """Redundant planar_3r (3 joints, 2 task rows, self-motion damped): the PI force loop with an inner
+    position loop brings the force on a wall to f_d (1 %) and the tip to rest (003 ch. 9)."""
+    arm = RobotModel.from_robot("planar_3r")
+    q0 = np.array([0.4, -0.5, -0.4])
+    p0 = arm.fk(q0)[:3, 3]
+    w = wall(p0, 0.01, pitch=-math.pi / 2, damping=50.0)  # wall normal -x, 1 cm ahead of the tip
+    law = make_law("force_control", arm, LAWS["force_control"].Gains(force=(15.0, 0.0)))
+    ref = Reference(3)
+    ref.x = p0.copy()
+    with Simulation(load_robot_spec("planar_3r").urdf_path, initial_position=q0, environment=Environment((w,)),
+                    ft_sensor=ForceTorqueSensor(arm.ee_frame)) as sim:
+        for _ in range(2000):
+            ref.wrench = sim.ft_wrench()
+            sim.step(law.step(sim.t, sim.q, sim.qd, ref))
+        f = sum((c.force for c in sim.current_contacts()), np.zeros(3))
+        qd = sim.qd.copy()
+    np.testing.assert_allclose(-f[ROWS], [15.0, 0.0], atol=0.15)
+    assert np.linalg.norm(qd) < 1e-3
