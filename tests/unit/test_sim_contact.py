@@ -222,6 +222,9 @@ def test_pybullet_contact_model_balances_the_push_with_about_its_stiffness(model
         assert contacts, "the arm must have reached the wall"
         q = sim.q
         assert np.linalg.norm(sim.qd) < 1e-3  # at rest
+        R = sim.link_pose("link2")[:3, :3]  # the sensor on link2 sees pybullet's contacts too
+        np.testing.assert_allclose(sim.ft_wrench(noisy=False)[:3], R.T @ sum(c.force for c in contacts),
+                                   atol=IDENTITY_TOL)
     J2 = model.jacobian(q, "link2")
     o2 = model.fk(q, "link2")[:3, 3]
     tau_c = np.zeros(2)
