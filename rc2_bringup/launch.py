@@ -85,6 +85,13 @@ def resolve_topic(name: str, namespace: str, remaps: dict[str, str]) -> str:
     return full
 
 
+def _is_mobile(robot: str) -> bool:
+    try:
+        return not robot.endswith(".urdf") and load_robot_spec(robot).base != "fixed"
+    except (ValueError, RobotConfigError):
+        return False
+
+
 def check_record_dir(bag_dir: Path) -> None:
     """The bag directory must not exist and must be creatable; raises ScenarioError (nothing is created)."""
     if bag_dir.exists():
@@ -313,7 +320,8 @@ class Launcher:
             clock = str(params.get("clock_topic", "/clock"))
             self.sims.append(SimPlan(
                 name=spec.fq_name, state_topic=state_topic,
-                command_topic=resolve_topic("joint_commands", ns, spec.remaps),
+                command_topic=resolve_topic("cmd_vel" if _is_mobile(str(params.get("robot", self.sc.robot)))
+                                            else "joint_commands", ns, spec.remaps),
                 peer_topics=[resolve_topic(t, ns, spec.remaps) for t in params.get("lockstep_peers", [])],
                 clock_topic=clock if clock.startswith("/") else resolve_topic(clock, ns, {}),
                 rate_hz=rate, final_k=final_step(float(params["max_time_s"]), rate),

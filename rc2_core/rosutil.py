@@ -52,6 +52,13 @@ def clip_text(text: str, limit: int = 200) -> str:
     return text if len(text) <= limit else f"{text[:limit]}... [{len(text)} characters]"
 
 
+def stamp_ns_to_msg(ns: int) -> TimeMsg:
+    """integer nanoseconds -> builtin_interfaces/Time (exact)."""
+    msg = TimeMsg()
+    msg.sec, msg.nanosec = divmod(int(ns), 1_000_000_000)
+    return msg
+
+
 def stamp_ns(stamp: TimeMsg) -> int:
     """builtin_interfaces/Time -> integer nanoseconds (exact; use it to match lockstep stamps)."""
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
