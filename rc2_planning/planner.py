@@ -30,11 +30,15 @@ from rc2_planning.mintime import TimeScaled, dense_times, min_time_torque, min_t
 from rc2_planning.multipoint import CubicSpline, ParabolicBlend
 from rc2_planning.sync import SHAPES, make_point_to_point, min_duration
 from rc2_planning.timing import ArrayLike, FloatArray, SampledTrajectory, TimingLaw
+from rc2_planning.topp import JointPath, LinePath, SplinePath, time_optimal
 
 __all__ = ["MULTIPOINT_LAWS", "TIMING_LAWS", "GoalRejected", "Limits", "Plan", "Planner", "PlannerModel"]
 
 MULTIPOINT_LAWS = ("spline", "parabolic_blend")
-TIMING_LAWS = (*SHAPES, *MULTIPOINT_LAWS)
+# The fastest timing of the path itself (straight joint line for one goal, natural spline through waypoints)
+# under the torque, velocity and acceleration limits (rc2_planning.topp).
+TIME_OPTIMAL = "time_optimal"
+TIMING_LAWS = (*SHAPES, *MULTIPOINT_LAWS, TIME_OPTIMAL)
 # Relative slack when comparing a sampled peak with a limit: minimum times are found on a grid of ~2000
 # samples, and a published sample between two grid points can exceed the grid's peak by
 # O((T/4000)^2 |f''/f|) < 1e-6 of a smooth signal; 1e-5 leaves a margin and is invisible physically.
@@ -121,12 +125,15 @@ class Planner:
         check_effort: refuse (or, minimising, lengthen) motions whose inverse dynamics exceed the effort limits.
         blend_time_s: blend duration of ``parabolic_blend`` [s].
         start_tolerance: max distance between the start state and a first waypoint given at time 0.
+        viscous_friction: (n,) viscous friction added to the torque check (not with ``time_optimal``).
+        topp_intervals: grid intervals of ``time_optimal`` (its duration exceeds the continuous optimum
+            by O(1/N): 3.5e-4 s of 0.936 s for the pendulum swing-up at N = 1000).
     """
 
     def __init__(self, model: PlannerModel, timing_law: str, limits: Limits, sample_period_s: float = 0.01,
                  minimize_time: bool = False, accel_fraction: float = 0.25, check_effort: bool = True,
                  blend_time_s: float = 0.2, start_tolerance: float = 1e-3,
-                 viscous_friction: FloatArray | None = None) -> None:
+                 viscous_friction: FloatArray | None = None, topp_intervals: int = 1000) -> None:
         if timing_law not in TIMING_LAWS:
             raise ValueError(f"timing_law {timing_law!r} is not one of {list(TIMING_LAWS)}")
         if not (0.0 < accel_fraction <= 0.5):
@@ -148,6 +155,12 @@ class Planner:
         self.blend_time_s = float(blend_time_s)
         self.start_tolerance = float(start_tolerance)
         self.viscous_friction = viscous_friction
+        if timing_law == TIME_OPTIMAL and viscous_friction is not None and np.any(viscous_friction):
+            raise ValueError("timing_law time_optimal does not model viscous friction (its torque is not linear in "
+                             "sd^2): give zero viscous friction")
+        if not (isinstance(topp_intervals, int) and topp_intervals >= 1):
+            raise ValueError(f"topp_intervals must be an integer >= 1, got {topp_intervals}")
+        self.topp_intervals = topp_intervals
 
     # ----------------------------------------------------------------------------- checks
     def _check_position(self, q: FloatArray, what: str) -> None:
@@ -206,6 +219,28 @@ class Planner:
             raise GoalRejected("minimize_time needs at least one velocity, acceleration or effort limit")
         return TimeScaled(law, k)
 
+    def _time_optimal(self, path: JointPath, duration: float) -> Plan:
+        """Time-optimal timing of ``path`` (minimize_time), or that motion slowed uniformly to ``duration``.
+
+        Slowing down keeps every limit: qd scales by 1/k, qdd by 1/k^2, and the torque
+        g + (tau - g)/k^2 (002 eq. (187)) lies between the feasible tau and g, which is feasible too.
+        """
+        lim = self.limits
+        try:
+            law: TimingLaw = time_optimal(self.model, path, lim.effort, lim.velocity, lim.acceleration,
+                                          intervals=self.topp_intervals, use_effort=self.check_effort)
+        except ValueError as exc:
+            raise GoalRejected(f"time_optimal: {exc}") from exc
+        if not self.minimize_time:
+            T = float(duration)
+            if not (math.isfinite(T) and T > 0.0):
+                raise GoalRejected(f"goal duration must be > 0 s, got {T}")
+            if T < law.duration:
+                raise GoalRejected(f"the fastest motion along this path within the limits takes {law.duration:.6g} s, "
+                                   f"more than the {T:.6g} s asked (use minimize_time or a longer duration)")
+            law = TimeScaled(law, T / law.duration)
+        return self._finish(law, law.sample(dt=self.dt), None)
+
     # ----------------------------------------------------------------------------- goals
     def plan_joint(self, q_start: ArrayLike, q_goal: ArrayLike, duration: float) -> Plan:
         """Rest-to-rest motion from ``q_start`` to ``q_goal`` in ``duration`` [s] (or the minimum time)."""
@@ -217,6 +252,8 @@ class Planner:
             return self.plan_waypoints(q0, q1[None, :], [duration] if not self.minimize_time else None, duration)
         if np.allclose(q0, q1, rtol=0.0, atol=1e-12):
             raise GoalRejected("goal equals the start position: nothing to plan")
+        if self.timing_law == TIME_OPTIMAL:
+            return self._time_optimal(LinePath(q0, q1), duration)
         shape, f = self.timing_law, self.accel_fraction
         if self.minimize_time:
             T = min_duration(shape, q0, q1, self.limits.velocity, self.limits.acceleration, f)
@@ -241,13 +278,15 @@ class Planner:
                        times: ArrayLike | None, duration: float = 0.0) -> Plan:
         """Motion through ``points`` (k, n) at ``times`` (k,) [s from the start] with the multi-point law.
 
+        With ``time_optimal`` the points (with the start) define a natural cubic spline path whose knots are the
+        given times (else chord length), and the path is then timed optimally (the times shape the path only).
         If ``times[0] > 0`` the start position is prepended at t = 0; if ``times[0] == 0`` the first point
         is the start and must be within ``start_tolerance`` of ``q_start``. Without times, the points are
         spread evenly over ``duration`` (minimising time: over 1 s, then time-scaled to the limits).
         """
-        if self.timing_law not in MULTIPOINT_LAWS:
-            raise GoalRejected(f"timing_law {self.timing_law} plans single goals; waypoints need spline "
-                               f"or parabolic_blend")
+        if self.timing_law not in (*MULTIPOINT_LAWS, TIME_OPTIMAL):
+            raise GoalRejected(f"timing_law {self.timing_law} plans single goals; waypoints need spline, "
+                               f"parabolic_blend or time_optimal")
         P = np.asarray(points, dtype=np.float64)
         if P.ndim != 2 or P.shape[1] != self.n or P.shape[0] < 1:
             raise GoalRejected(f"waypoints: expected k x {self.n} positions, got shape {P.shape}")
@@ -282,6 +321,13 @@ class Planner:
                                    f"(tolerance {self.start_tolerance:.4g})")
         if P.shape[0] < 2:
             raise GoalRejected("need at least one waypoint besides the start")
+        if self.timing_law == TIME_OPTIMAL:
+            given = times is not None and np.asarray(times).size > 0
+            try:
+                path = SplinePath(P, t if given else None)
+            except ValueError as exc:
+                raise GoalRejected(f"waypoints: {exc}") from exc
+            return self._time_optimal(path, float(t[-1]))
         try:
             law: TimingLaw
             if self.timing_law == "spline":

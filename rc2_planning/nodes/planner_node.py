@@ -69,6 +69,8 @@ class PlannerParams:
                                   "/joint_trajectory (IK) or both", choices=CARTESIAN_OUTPUTS)
     viscous_friction: tuple[float, ...] = param((), "viscous friction added to the torque check [N m s/rad] "
                                                 "(() = robot YAML default)", low=0.0)
+    time_optimal_intervals: int = param(1000, "grid intervals of timing_law time_optimal (the duration exceeds "
+                                        "the continuous optimum by O(1/N))", low=1, high=1_000_000)
 
 
 @dataclass(frozen=True)
@@ -152,7 +154,7 @@ class PlannerNode(Node):
             self.planner = Planner(
                 self.model, self.p.timing_law, self._limits(), self.p.sample_period_s, self.p.minimize_time,
                 self.p.accel_fraction, self.p.check_effort, self.p.blend_time_s, self.p.start_tolerance,
-                self._friction())
+                self._friction(), topp_intervals=int(self.p.time_optimal_intervals))
             self.start: np.ndarray | None = (
                 np.asarray(self._per_joint(self.sp.position, "start.position", broadcast=False))
                 if self.sp.position else None)
