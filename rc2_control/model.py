@@ -428,6 +428,95 @@ class RobotModel:
         """(n_bodies,) mass of each body moved by a joint [kg] (fixed-joint links merged in)."""
         return np.array([float(self._model.inertias[j].mass) for j in range(1, self._model.njoints)])
 
+    # ------------------------------------------------------------------ gravity-gradient bound
+    def gravity_hessian_bound(self) -> FloatArray:
+        """Entrywise bound B >= |∂g/∂q (q)| valid for every configuration (analytic, from the model's geometry).
+
+        With U = -sum_i m_i g0^T p_i (002 eqs. (41)-(44)) the gradient ∂g/∂q is the Hessian of U. For two joints
+        a, d on the chain of body i, a = d or a an ancestor of d (H is symmetric), the second derivative of the
+        CoM position p_i is (z = world joint axis, o = a point on it)
+
+        - a, d revolute: z_a x (z_d x (p_i - o_d)), norm <= |p_i - o_d|;
+        - a revolute, d prismatic: z_a x z_d, norm <= 1;
+        - a prismatic: 0 (a translation moves z_d, o_d and p_i together).
+
+        Each is dotted with g0: |g0^T (z_a x v)| = |(g0 x z_a) . v| <= G_a |v| with G_a = |g0 x z_a| when z_a is
+        fixed in the world (every revolute joint above a turns about a parallel axis), else |g0|. |p_i - o_d|
+        is bounded by the triangle inequality along the chain: the joint-placement offsets after d, the full
+        travel of every prismatic joint after d, and the CoM lever of body i. So
+        |H_ad| <= sum_i m_i G_a w_iad = B_ad.
+
+        Returns:
+            (n, n) symmetric, non-negative B [N m/rad]; ``inf`` entries where a prismatic joint has no limit.
+
+        References:
+            002 eq. (76) (the bound α on ||∂g/∂q|| used by PD + gravity regulation and ILC, eqs. (78), (82)).
+        """
+        model = self._model
+        nj = int(model.njoints)
+        g0 = np.array(model.gravity.linear, dtype=float)
+        data = model.createData()
+        pin.computeJointJacobians(model, data, pin.neutral(model))
+        revolute: dict[int, bool] = {}
+        axis_world: dict[int, FloatArray] = {}
+        for j in range(1, nj):
+            Jj = np.array(pin.getJointJacobian(model, data, j, pin.WORLD), dtype=float).reshape(6, int(model.nv))
+            col = Jj[:, int(model.joints[j].idx_v)]
+            revolute[j] = bool(np.linalg.norm(col[3:]) > 1e-12)
+            axis = col[3:] if revolute[j] else col[:3]
+            axis_world[j] = axis / np.linalg.norm(axis)
+        travel: dict[int, float] = {}
+        for j in range(1, nj):
+            if not revolute[j]:
+                iq = int(model.joints[j].idx_q)
+                travel[j] = float(max(abs(model.lowerPositionLimit[iq]), abs(model.upperPositionLimit[iq])))
+        gnorm = float(np.linalg.norm(g0))
+        # z_a keeps its world direction iff every revolute joint above a turns about an axis parallel to it
+        # (those axes are then fixed too, by induction from the base, so checking them at q = 0 suffices)
+        G: dict[int, float] = {}
+        for a in range(1, nj):
+            above = [int(k) for k in model.supports[a]][1:-1]
+            fixed_axis = all(np.linalg.norm(np.cross(axis_world[k], axis_world[a])) <= 1e-12
+                             for k in above if revolute[k])
+            G[a] = float(np.linalg.norm(np.cross(g0, axis_world[a]))) if fixed_axis else gnorm
+        B = np.zeros((self.nv, self.nv))
+        for i in range(1, nj):
+            m_i = float(model.inertias[i].mass)
+            if m_i == 0.0:
+                continue
+            lever = float(np.linalg.norm(np.array(model.inertias[i].lever, dtype=float)))
+            chain = [int(k) for k in model.supports[i]][1:]  # joints from the base to i
+            for pa, a in enumerate(chain):
+                if not revolute[a]:
+                    continue
+                for d in chain[pa:]:
+                    if revolute[d]:
+                        after = chain[chain.index(d) + 1:]
+                        w = lever + sum(float(np.linalg.norm(model.jointPlacements[k].translation)) + travel.get(k, 0.0)
+                                        for k in after)
+                    else:
+                        w = 1.0
+                    ia, id_ = int(model.joints[a].idx_v), int(model.joints[d].idx_v)
+                    B[ia, id_] += m_i * G[a] * w
+                    if ia != id_:
+                        B[id_, ia] += m_i * G[a] * w
+        return B
+
+    def gravity_gradient_bound(self) -> float:
+        """Certified upper bound on α = max_q ||∂g/∂q||₂ (002 eq. (76)): ||B||₂ of :meth:`gravity_hessian_bound`.
+
+        ``||H||₂ <= || |H| ||₂ <= ||B||₂`` for every q because the spectral norm of non-negative matrices is
+        monotone in their entries (Perron-Frobenius). Exact for planar serial arms whose CoMs lie on the
+        link lines (all bounds are reached together with the arm stretched horizontally).
+
+        Returns:
+            α bound [N m/rad] (``inf`` if a prismatic joint has no travel limit).
+        """
+        B = self.gravity_hessian_bound()
+        if not np.all(np.isfinite(B)):
+            return float("inf")
+        return float(np.max(np.linalg.eigvalsh(B))) if B.size else 0.0
+
     # ------------------------------------------------------------------ altered models
     def with_payload(self, mass: float, frame: str | None = None, com: Sequence[float] = (0.0, 0.0, 0.0)) -> RobotModel:
         """A new model with a point-mass payload rigidly attached to a frame.

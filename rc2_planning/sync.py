@@ -16,6 +16,7 @@ from rc2_planning.timing import (
     ArrayLike,
     BangBang,
     Cubic,
+    HalfCosine,
     Quintic,
     RaisedCosine,
     TimingLaw,
@@ -32,7 +33,9 @@ __all__ = [
     "synchronized_trapezoidal",
 ]
 
-SHAPES = ("cubic", "quintic", "raised_cosine", "trapezoidal", "bang_coast_bang", "bang_bang")
+# raised_cosine is 003 Problem 4.2's law (velocity k (1 - cos 2 pi t / T)); half_cosine the position law
+# (1 - cos pi t / T) / 2, whose acceleration jumps at both ends.
+SHAPES = ("cubic", "quintic", "raised_cosine", "half_cosine", "trapezoidal", "bang_coast_bang", "bang_bang")
 
 
 def peak_factors(shape: str, accel_fraction: float = 0.25) -> tuple[float, float]:
@@ -47,6 +50,8 @@ def peak_factors(shape: str, accel_fraction: float = 0.25) -> tuple[float, float
         return Quintic.PEAK_VELOCITY, Quintic.PEAK_ACCELERATION
     if shape == "raised_cosine":
         return RaisedCosine.PEAK_VELOCITY, RaisedCosine.PEAK_ACCELERATION
+    if shape == "half_cosine":
+        return HalfCosine.PEAK_VELOCITY, HalfCosine.PEAK_ACCELERATION
     if shape in ("trapezoidal", "bang_coast_bang", "bang_bang"):
         f = 0.5 if shape == "bang_bang" else float(accel_fraction)
         if not (0.0 < f <= 0.5):
@@ -92,6 +97,8 @@ def make_point_to_point(shape: str, q0: ArrayLike, q1: ArrayLike, duration: floa
         return Quintic(q0, q1, duration, t_start=t_start)
     if shape == "raised_cosine":
         return RaisedCosine(q0, q1, duration, t_start=t_start)
+    if shape == "half_cosine":
+        return HalfCosine(q0, q1, duration, t_start=t_start)
     if shape in ("trapezoidal", "bang_coast_bang"):
         return Trapezoidal.from_duration(q0, q1, duration, accel_fraction, t_start)
     if shape == "bang_bang":

@@ -1,4 +1,4 @@
-"""Point-to-point timing laws: cubic, quintic, raised cosine, trapezoidal (bang-coast-bang), bang-bang.
+"""Point-to-point timing laws: cubic, quintic, raised cosine, half cosine, trapezoidal (bang-coast-bang), bang-bang.
 
 Every law is a callable ``law(t) -> (q, qd, qdd)`` (arrays of shape ``(n,)``, one entry per joint,
 time ``t`` in seconds) with a sampled form ``law.sample(dt)``. Scalar end points give ``n = 1``.
@@ -7,7 +7,7 @@ the law is built: an impossible request raises :class:`ValueError` saying why an
 
 References:
     003 ch. 4 (Trajectory Planning), Problems 4.1 (fifth-order polynomial, Fig. S4.1) and 4.2
-    (raised cosine, Fig. S4.2); 002 §22.4 eqs. (193)-(198) (cubic and quintic, doubly normalised),
+    (raised-cosine velocity, Fig. S4.2); 002 §22.4 eqs. (193)-(198) (cubic and quintic, doubly normalised),
     002 §22.5 eqs. (199)-(206) (bang-bang and bang-coast-bang, minimum times).
 """
 
@@ -27,6 +27,7 @@ ArrayLike = float | Sequence[float] | FloatArray
 __all__ = [
     "BangBang",
     "Cubic",
+    "HalfCosine",
     "PolynomialLaw",
     "Quintic",
     "RaisedCosine",
@@ -244,14 +245,15 @@ class Quintic(PolynomialLaw):
         super().__init__(_boundary_coeffs(T, start, end), T, t_start)
 
 
-class RaisedCosine(TimingLaw):
-    """Raised-cosine (cycloidal-velocity) law ``q0 + (q1 - q0)(1 - cos(pi tau / T)) / 2``.
+class HalfCosine(TimingLaw):
+    """Half-cosine position law ``q0 + (q1 - q0)(1 - cos(pi tau / T)) / 2`` (the "harmonic" law).
 
-    Rest-to-rest with zero end velocities; the acceleration ``(pi/T)^2 L cos(pi tau/T) / 2`` jumps
-    at both ends (it is not zero there). Peak speed (pi/2) L / T, peak acceleration (pi^2/2) L / T^2.
+    Rest-to-rest with zero end velocities, but the acceleration ``(pi/T)^2 L cos(pi tau/T) / 2`` jumps at
+    both ends (it is not zero there). Peak speed (pi/2) L / T, peak acceleration (pi^2/2) L / T^2. It is
+    *not* the raised-cosine law of 003 Problem 4.2 (that one is :class:`RaisedCosine`).
 
     References:
-        003 Problem 4.2 (Fig. S4.2).
+        003 ch. 4 (timing laws; compare with Problem 4.2).
     """
 
     PEAK_VELOCITY = math.pi / 2.0
@@ -272,6 +274,46 @@ class RaisedCosine(TimingLaw):
         q = self.q0 + 0.5 * (1.0 - np.cos(phase))[:, None] * delta
         qd = 0.5 * w * np.sin(phase)[:, None] * delta
         qdd = 0.5 * w * w * np.cos(phase)[:, None] * delta
+        return q, qd, qdd
+
+
+class RaisedCosine(TimingLaw):
+    """Raised-cosine velocity law of 003 Problem 4.2: ``qd = k (1 - cos(2 pi tau / T))``, ``k = (q1 - q0) / T``.
+
+    Integrated from rest at q0: ``q = q0 + k (tau - T / (2 pi) sin(2 pi tau / T))`` and
+    ``qdd = (2 pi k / T) sin(2 pi tau / T)``: velocity *and* acceleration are zero at both ends (no jump
+    in acceleration when starting from or stopping at rest). Peak speed 2 L / T at tau = T/2, peak
+    acceleration 2 pi L / T^2 at tau = T/4 and 3T/4. With 003's data (q_i = 0, q_f = 3 rad, t_f = 2 s):
+    k = 1.5 rad/s (the solution's "k = 1.5, k1 = 0", k1 = q_i) and a peak speed of 3.0 rad/s.
+
+    References:
+        003 Problem 4.2 (Fig. S4.2).
+    """
+
+    PEAK_VELOCITY = 2.0
+    PEAK_ACCELERATION = 2.0 * math.pi
+
+    def __init__(self, q0: ArrayLike, q1: ArrayLike, duration: float, t_start: float = 0.0) -> None:
+        self.q0 = as_vector(q0, "q0")
+        self.n = self.q0.size
+        self.q1 = as_vector(q1, "q1", self.n, broadcast=False)
+        self.t_start = float(t_start)
+        self.t_end = self.t_start + _check_duration(duration)
+
+    @property
+    def k(self) -> FloatArray:
+        """(n,) k = (q1 - q0) / T, half the peak speed [unit/s] (003 Problem 4.2)."""
+        return np.asarray((self.q1 - self.q0) / self.duration, dtype=np.float64)
+
+    def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        T = self.duration
+        w = 2.0 * math.pi / T
+        tau = t - self.t_start
+        phase = w * tau
+        k = self.k
+        q = self.q0 + (tau - np.sin(phase) / w)[:, None] * k
+        qd = (1.0 - np.cos(phase))[:, None] * k
+        qdd = (w * np.sin(phase))[:, None] * k
         return q, qd, qdd
 
 

@@ -208,7 +208,7 @@ class IlcGravity(Law):
 
     Attributes:
         iteration: number of feed-forward updates so far.
-        alpha: estimated gravity-gradient bound α of the believed model (:func:`gravity_gradient_bound`).
+        alpha: certified gravity-gradient bound α of the believed model (:func:`gravity_gradient_bound`).
         theorem3: True when λ_min(Kp) > α and γ >= 2 (sufficient for convergence, 002 Th. 3).
     """
 
@@ -218,7 +218,7 @@ class IlcGravity(Law):
         super().__init__(model, gains)
         self.kp = self.gain(self.gains.kp, "kp")
         self.kd = self.gain(self.gains.kd, "kd")
-        self.alpha = gravity_gradient_bound(model, samples=300)
+        self.alpha = gravity_gradient_bound(model)
         self.theorem3 = bool(self.kp.min() > self.alpha and self.gains.gamma >= 2.0)
         self.iteration = 0
         self._rest_since: float | None = None
@@ -251,15 +251,28 @@ class IlcGravity(Law):
         self._rest_since = None
 
 
-def gravity_gradient_bound(model: RobotModel, samples: int = 2000, seed: int = 0, h: float = 1e-6) -> float:
-    """Estimate α = max_q ||∂g/∂q||₂ (002 eq. (76)) by central differences on random configurations.
+def gravity_gradient_bound(model: RobotModel) -> float:
+    """Certified upper bound on α = max_q ||∂g/∂q||₂ (002 eq. (76)), from the model's geometry (no sampling).
 
-    Sampling gives a lower estimate of the maximum; the tests compare it with the closed form for
-    planar_2r. Joint ranges are the model's limits clipped to [-π, π] (g is 2π-periodic in a
-    revolute joint).
+    See :meth:`rc2_control.model.RobotModel.gravity_gradient_bound`: exact for planar serial arms, within a
+    factor 1.5 of a global search for iiwa7. A gain condition λ_min(Kp) > α checked with it (002 Th. 2, Th. 3)
+    holds for the model.
 
     Returns:
-        α [N m/rad].
+        α bound [N m/rad].
+    """
+    return model.gravity_gradient_bound()
+
+
+def gravity_gradient_estimate(model: RobotModel, samples: int = 2000, seed: int = 0, h: float = 1e-6) -> float:
+    """Estimate α = max_q ||∂g/∂q||₂ (002 eq. (76)) by central differences on random configurations.
+
+    Sampling gives a *lower* estimate of the maximum (18.2099 instead of 18.2248 for planar_2r with 300
+    samples): never use it to certify a gain condition; :func:`gravity_gradient_bound` is the bound. Joint
+    ranges are the model's limits clipped to [-π, π] (g is 2π-periodic in a revolute joint).
+
+    Returns:
+        α estimate [N m/rad].
     """
     rng = np.random.default_rng(seed)
     lo = np.maximum(np.asarray(model.lower_limit, dtype=float), -np.pi)

@@ -91,7 +91,7 @@ def test_ilc_reaches_the_setpoint_with_theorem_3_gains(run_scenario, model) -> N
     """planar_2r_ilc_gravity: 002 eqs. (82)-(83); gains meet Th. 3 with α from the model's gravity."""
     from rc2_control.laws.regulation import gravity_gradient_bound
 
-    alpha = gravity_gradient_bound(model, samples=500)
+    alpha = gravity_gradient_bound(model)
     kp, gamma = 150.0, 2.0  # config/scenarios/planar_2r_ilc_gravity.yaml
     assert kp > alpha and gamma >= 2.0
     res = _run(run_scenario, "planar_2r_ilc_gravity", duration=4.0)

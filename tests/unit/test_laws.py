@@ -14,7 +14,7 @@ import pytest
 
 from rc2_control.laws import LAWS, Law, Reference, clamp, make_law, per_joint, register
 from rc2_control.laws.adaptive import slotine_li_regressor
-from rc2_control.laws.regulation import IlcGains, PdGains, PidGains, gravity_gradient_bound
+from rc2_control.laws.regulation import IlcGains, PdGains, PidGains, gravity_gradient_bound, gravity_gradient_estimate
 from rc2_control.laws.robust import RobustGains, lyapunov_q
 from rc2_control.laws.tracking import TrackingGains
 from rc2_control.model import RobotModel
@@ -175,7 +175,7 @@ def test_pd_gravity_lyapunov_function_is_non_increasing(model) -> None:
 
 def test_pd_gravity_setpoint_converges_when_kp_exceeds_alpha(model) -> None:
     """002 eq. (78), Th. 2: λ_min(Kp) > α gives GAS of (q_d, 0)."""
-    alpha = gravity_gradient_bound(model, samples=300)
+    alpha = gravity_gradient_bound(model)
     kp = 3.0 * alpha
     law = make_law("pd_gravity_setpoint", model, PdGains(kp=(kp,), kd=(12.0,)))
     q_des = np.array([1.0, 0.5])
@@ -260,7 +260,8 @@ def test_pid_conditional_integration_stops_winding_up_a_saturated_joint(model) -
 
 def test_gravity_gradient_bound_matches_closed_form_for_planar_2r(model) -> None:
     """α = max ||∂g/∂q|| (002 eq. (76)); planar_2r: g1 = a c1 + b c12, g2 = b c12, a = (m1 rc1 + m2 L1) g0,
-    b = m2 rc2 g0 (parameters from config/robots/planar_2r.urdf)."""
+    b = m2 rc2 g0 (parameters from config/robots/planar_2r.urdf). The maximum is at s1 = s12 = ±1, where
+    ||[[a + b, b], [b, b]]||₂ = 18.2248; the certified bound equals it, the sampled estimate falls short."""
     g0 = 9.81
     a, b = (1.0 * 0.5 + 1.0 * 1.0) * g0, 1.0 * 0.3 * g0
     grid = np.linspace(-np.pi, np.pi, 181)
@@ -269,15 +270,20 @@ def test_gravity_gradient_bound_matches_closed_form_for_planar_2r(model) -> None
         for q2 in grid:
             s1, s12 = np.sin(q1), np.sin(q1 + q2)
             best = max(best, np.linalg.norm([[-a * s1 - b * s12, -b * s12], [-b * s12, -b * s12]], 2))
-    est = gravity_gradient_bound(model, samples=3000)
+    closed = float(np.linalg.norm([[a + b, b], [b, b]], 2))
+    assert best == pytest.approx(closed, rel=1e-12)  # the grid holds the maximiser (q1 = pi/2, q2 = 0)
+    assert closed == pytest.approx(18.2248, abs=1e-4)  # issue 11
+    bound = gravity_gradient_bound(model)
+    assert bound >= closed * (1 - 1e-12)  # certified: never below the true maximum
+    assert bound <= closed * (1 + 1e-12)  # and exact for a planar arm
     SAMPLING_TOL = 0.02  # random sampling of a smooth maximum: within 2 % below the grid value
-    assert est <= best * (1 + 1e-6)
-    assert est >= best * (1 - SAMPLING_TOL)
+    est = gravity_gradient_estimate(model, samples=300)
+    assert closed * (1 - SAMPLING_TOL) <= est < closed  # the estimate underestimates (18.2099 in issue 11)
 
 
 def test_ilc_converges_with_theorem_3_gains(model) -> None:
     """002 eqs. (82)-(83), Th. 3: λ_min(Kp) > α and γ >= 2 give q_i -> q_d with zero final error."""
-    alpha = gravity_gradient_bound(model, samples=500)
+    alpha = gravity_gradient_bound(model)
     kp = 3.0 * alpha
     gains = IlcGains(kp=(kp,), kd=(10.0,), gamma=2.0, rest_velocity=1e-3, rest_time_s=0.05)
     assert min(gains.kp) > alpha and gains.gamma >= 2.0  # Th. 3 sufficient conditions

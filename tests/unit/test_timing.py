@@ -15,6 +15,7 @@ from rc2_planning.sync import make_point_to_point, min_duration, peak_factors, s
 from rc2_planning.timing import (
     BangBang,
     Cubic,
+    HalfCosine,
     Quintic,
     RaisedCosine,
     TimingLaw,
@@ -42,7 +43,7 @@ def _fd_check(law: TimingLaw, times: np.ndarray) -> None:
         np.testing.assert_allclose((qdp - qdm) / (2 * FD_STEP), qdd, atol=FD_TOL * 10)
 
 
-@pytest.mark.parametrize("shape", ["cubic", "quintic", "raised_cosine", "trapezoidal", "bang_bang"])
+@pytest.mark.parametrize("shape", ["cubic", "quintic", "raised_cosine", "half_cosine", "trapezoidal", "bang_bang"])
 def test_rest_to_rest_boundaries_and_monotone(shape: str) -> None:
     T = 2.0
     law = make_point_to_point(shape, Q0, Q1, T, accel_fraction=0.3, t_start=0.5)
@@ -68,7 +69,7 @@ def test_rest_to_rest_boundaries_and_monotone(shape: str) -> None:
     assert not np.any(qd) and not np.any(qdd)
 
 
-@pytest.mark.parametrize("shape", ["cubic", "quintic", "raised_cosine", "trapezoidal", "bang_bang"])
+@pytest.mark.parametrize("shape", ["cubic", "quintic", "raised_cosine", "half_cosine", "trapezoidal", "bang_bang"])
 def test_peaks_match_closed_form(shape: str) -> None:
     """Peak speed cv L / T and acceleration ca L / T^2 (002 eqs. (195), (198), (202)-(204))."""
     T, f = 1.5, 0.2
@@ -109,10 +110,30 @@ def test_boundary_velocities_and_accelerations() -> None:
     _fd_check(c, np.linspace(0.1, 1.1, 5))
 
 
-def test_raised_cosine_derivatives() -> None:
-    law = RaisedCosine(0.0, 1.5 * 2.0, 2.0)  # 003 Problem 4.2: k = (qf - qi)/tf = 1.5
+def test_raised_cosine_is_003_problem_4_2() -> None:
+    """003 Problem 4.2: q_i = 0, q_f = 3 rad, t_f = 2 s; qd = k (1 - cos 2 pi t / t_f), k = (q_f - q_i)/t_f = 1.5
+    ("k = 1.5, k1 = 0"); peak speed 2k = 3.0 rad/s at t_f/2, zero velocity and acceleration at both ends."""
+    law = RaisedCosine(0.0, 3.0, 2.0)
+    np.testing.assert_allclose(law.k, [1.5], atol=EXACT)
+    _fd_check(law, np.linspace(0.05, 1.95, 9))
+    q, qd, qdd = law(1.0)
+    assert qd[0] == pytest.approx(3.0, abs=EXACT) and q[0] == pytest.approx(1.5, abs=EXACT) and abs(qdd[0]) <= EXACT
+    for t in (0.0, 2.0):
+        _, qd, qdd = law(t)
+        assert abs(qd[0]) <= EXACT and abs(qdd[0]) <= EXACT  # no acceleration jump at rest
+    for t in np.linspace(0.0, 2.0, 9):  # the manual's velocity, point by point
+        assert law(t)[1][0] == pytest.approx(1.5 * (1.0 - math.cos(2.0 * math.pi * t / 2.0)), abs=EXACT)
+    _, _, qdd = law(0.5)
+    assert qdd[0] == pytest.approx(2.0 * math.pi * 3.0 / 4.0, abs=EXACT)  # peak acceleration 2 pi L / T^2
+
+
+def test_half_cosine_position_law() -> None:
+    """q = L (1 - cos(pi t / T)) / 2: peak speed (pi/2) L / T = 2.356 rad/s for L = 3, T = 2, and an acceleration
+    jump of (pi^2/2) L / T^2 at both ends (the law 003 Problem 4.2 is not)."""
+    law = HalfCosine(0.0, 3.0, 2.0)
     _fd_check(law, np.linspace(0.05, 1.95, 9))
     assert law(1.0)[1][0] == pytest.approx(math.pi / 2 * 1.5, abs=EXACT)
+    assert law(0.0)[2][0] == pytest.approx(math.pi**2 / 2 * 3.0 / 4.0, abs=EXACT)
 
 
 def test_trapezoidal_velocity_continuous_acceleration_bang_coast_bang() -> None:
@@ -162,7 +183,7 @@ def test_min_time_formulas() -> None:
 
 def test_min_duration_of_shapes_respects_limits() -> None:
     vmax, amax = [1.0, 0.5, 1.0], [3.0, 3.0, 3.0]
-    for shape in ("cubic", "quintic", "raised_cosine", "trapezoidal", "bang_bang"):
+    for shape in ("cubic", "quintic", "raised_cosine", "half_cosine", "trapezoidal", "bang_bang"):
         T = min_duration(shape, Q0, Q1, vmax, amax, accel_fraction=0.25)
         s = make_point_to_point(shape, Q0, Q1, T, accel_fraction=0.25).sample(dt=T / 20000)
         peak_v = np.max(np.abs(s.qd) / vmax)
