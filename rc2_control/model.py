@@ -31,6 +31,7 @@ References:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 from math import isfinite
 from pathlib import Path
 from typing import Any
@@ -72,6 +73,100 @@ def _mat(x: Any, rows: int, cols: int) -> FloatArray:
 def _vout(x: Any, n: int) -> FloatArray:
     """Pinocchio vector -> (n,) float array (a copy: use it for vectors read out of Pinocchio objects)."""
     return np.array(x, dtype=float).reshape(n)
+
+
+class UncheckedModel:
+    """A :class:`RobotModel`'s operations without argument checks, for control loops (``model.unchecked``).
+
+    Arguments must already be valid: float64 arrays of shape (n,), finite (validate them once at the boundary,
+    e.g. where a node receives a message, or use the checked :class:`RobotModel` methods). Frames are given by
+    index (``model.frame_id(name)``, resolved once); ``frame=None`` is the end-effector frame. Results are
+    fresh arrays, as from the checked methods. Operations: ``inertia(q)``, ``coriolis(q, qd)``, ``gravity(q)``,
+    ``nle(q, qd)``, ``inverse_dynamics(q, qd, qdd)``, ``forward_dynamics(q, qd, tau)``,
+    ``regressor(q, qd, qdd)``, ``momentum(q, qd)``, ``fk(q, frame)``, ``jacobian(q, frame)``,
+    ``jacobian_dot_qd(q, qd, frame)``, with the meaning of the :class:`RobotModel` methods of the same names.
+
+    The per-call cost is Pinocchio's own plus one Python call: for models whose coordinates are Pinocchio's
+    (no continuous joints) and with more than one DOF, the dynamics entries *are* Pinocchio's functions bound
+    to the model's ``Model``/``Data`` (``functools.partial``) and the kinematic ones closures over them. Other
+    models map q to (cos, sin) and reshape 1-DOF results first. Shares the ``Data`` of its :class:`RobotModel`
+    (not thread-safe, as that one).
+    """
+
+    inertia: Any
+    coriolis: Any
+    gravity: Any
+    nle: Any
+    inverse_dynamics: Any
+    forward_dynamics: Any
+    regressor: Any
+    momentum: Any
+    fk: Any
+    jacobian: Any
+    jacobian_dot_qd: Any
+
+    def __init__(self, owner: RobotModel) -> None:
+        model, data = owner._model, owner._data
+        n, npar, ee, zero = owner.nv, owner._n_params, owner._ee_id, owner._zero_v
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        crba, fcj, fkin, ufp = pin.crba, pin.computeFrameJacobian, pin.forwardKinematics, pin.updateFramePlacement
+        gfca = pin.getFrameClassicalAcceleration
+        self.nv = n
+        if owner._identity_map and n > 1:
+            self.inertia = partial(crba, model, data)
+            self.coriolis = partial(pin.computeCoriolisMatrix, model, data)
+            self.gravity = partial(pin.computeGeneralizedGravity, model, data)
+            self.nle = partial(pin.nonLinearEffects, model, data)
+            self.inverse_dynamics = partial(pin.rnea, model, data)
+            self.forward_dynamics = partial(pin.aba, model, data)
+            self.regressor = partial(pin.computeJointTorqueRegressor, model, data)
+
+            def momentum(q: FloatArray, qd: FloatArray) -> FloatArray:
+                p: FloatArray = crba(model, data, q) @ qd
+                return p
+
+            def fk(q: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, q)
+                T: FloatArray = ufp(model, data, ee if frame is None else frame).homogeneous
+                return T
+
+            def jacobian(q: FloatArray, frame: int | None = None) -> FloatArray:
+                J: FloatArray = fcj(model, data, q, ee if frame is None else frame, lwa)
+                return J
+
+            def jacobian_dot_qd(q: FloatArray, qd: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, q, qd, zero)
+                return np.array(gfca(model, data, ee if frame is None else frame, lwa).vector, dtype=float)
+        else:  # coordinates mapped (continuous joints) or 1-DOF results reshaped
+            cfg = owner._config_unchecked
+            self.inertia = lambda q: _mat(crba(model, data, cfg(q)), n, n)
+            self.coriolis = lambda q, qd: _mat(pin.computeCoriolisMatrix(model, data, cfg(q), qd), n, n)
+            self.gravity = lambda q: pin.computeGeneralizedGravity(model, data, cfg(q))
+            self.nle = lambda q, qd: pin.nonLinearEffects(model, data, cfg(q), qd)
+            self.inverse_dynamics = lambda q, qd, qdd: pin.rnea(model, data, cfg(q), qd, qdd)
+            self.forward_dynamics = lambda q, qd, tau: pin.aba(model, data, cfg(q), qd, tau)
+            self.regressor = lambda q, qd, qdd: _mat(pin.computeJointTorqueRegressor(model, data, cfg(q), qd, qdd),
+                                                     n, npar)
+
+            def momentum(q: FloatArray, qd: FloatArray) -> FloatArray:
+                p: FloatArray = _mat(crba(model, data, cfg(q)), n, n) @ qd
+                return p
+
+            def fk(q: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, cfg(q))
+                T: FloatArray = ufp(model, data, ee if frame is None else frame).homogeneous
+                return T
+
+            def jacobian(q: FloatArray, frame: int | None = None) -> FloatArray:
+                return _mat(fcj(model, data, cfg(q), ee if frame is None else frame, lwa), 6, n)
+
+            def jacobian_dot_qd(q: FloatArray, qd: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, cfg(q), qd, zero)
+                return np.array(gfca(model, data, ee if frame is None else frame, lwa).vector, dtype=float)
+        self.momentum = momentum
+        self.fk = fk
+        self.jacobian = jacobian
+        self.jacobian_dot_qd = jacobian_dot_qd
 
 
 class RobotModel:
@@ -177,6 +272,8 @@ class RobotModel:
             ee_frame = "tip" if "tip" in self.frame_names else self.frame_names[-1]
         self.ee_frame = ee_frame
         self._ee_id = self.frame_id(ee_frame)
+        #: the same operations without argument checks, for control loops (see :class:`UncheckedModel`)
+        self.unchecked = UncheckedModel(self)
 
     def _derived(self, model: Any) -> RobotModel:
         new = object.__new__(RobotModel)
@@ -206,6 +303,18 @@ class RobotModel:
     def _config(self, q: ArrayLike) -> FloatArray:
         """Our coordinates q (n,) -> Pinocchio configuration (model.nq,)."""
         qa = self._vec(q, "q")
+        if self._identity_map:
+            return qa
+        qc = np.zeros(self._model.nq)
+        for iq, iv in self._plain:
+            qc[iq] = qa[iv]
+        for iq, iv in self._continuous:
+            qc[iq] = np.cos(qa[iv])
+            qc[iq + 1] = np.sin(qa[iv])
+        return qc
+
+    def _config_unchecked(self, qa: FloatArray) -> FloatArray:
+        """Our coordinates (n,) -> Pinocchio configuration, without checks."""
         if self._identity_map:
             return qa
         qc = np.zeros(self._model.nq)

@@ -186,20 +186,30 @@ class PathDynamics:
 def path_coefficients(model: ToppModel, path: JointPath, s: FloatArray) -> PathDynamics:
     """``a = M q'``, ``b = M q'' + C(q, q') q'``, ``c = g`` at ``s`` from three inverse-dynamics calls each.
 
-    ``rnea(q, 0, q') - g = M q'`` and ``rnea(q, q', q'') - g = M q'' + C(q, q') q'`` (002 eq. (31)).
+    ``rnea(q, 0, q') - g = M q'`` and ``rnea(q, q', q'') - g = M q'' + C(q, q') q'`` (002 eq. (31)). The path's
+    values are finite float64 arrays of the right size (checked once here), so the model's unchecked fast path
+    (``RobotModel.unchecked``) is used when the model has one.
     """
-    q, dq, ddq = path.evaluate(s)
-    n = q.shape[1]
+    q, dq, ddq = (np.ascontiguousarray(v, dtype=np.float64) for v in path.evaluate(s))
+    N = np.asarray(s).size
+    n = getattr(model, "nv", q.shape[1] if q.ndim == 2 else -1)
+    for name, v in (("q", q), ("q'", dq), ("q''", ddq)):
+        if v.shape != (N, n) or not np.all(np.isfinite(v)):
+            raise ValueError(f"path {name} must be finite with shape ({N}, {n}), got {v.shape}")
+    fast = getattr(model, "unchecked", None)
+    rnea = fast.inverse_dynamics if fast is not None else model.inverse_dynamics
+    grav = fast.gravity if fast is not None else model.gravity
     a = np.empty_like(q)
     b = np.empty_like(q)
     c = np.empty_like(q)
     zero = np.zeros(n)
-    for j in range(s.size):
-        g = model.gravity(q[j])
+    for j in range(N):
+        qj = q[j]
+        g = grav(qj)
         c[j] = g
-        a[j] = model.inverse_dynamics(q[j], zero, dq[j]) - g
-        b[j] = model.inverse_dynamics(q[j], dq[j], ddq[j]) - g
-    return PathDynamics(s, q, dq, ddq, a, b, c)
+        a[j] = rnea(qj, zero, dq[j]) - g
+        b[j] = rnea(qj, dq[j], ddq[j]) - g
+    return PathDynamics(np.asarray(s, dtype=np.float64), q, dq, ddq, a, b, c)
 
 
 # ----------------------------------------------------------------------------- the timed law

@@ -33,3 +33,17 @@ def test_bench_command_prints_json_last(capsys) -> None:
     last = capsys.readouterr().out.strip().splitlines()[-1]
     data = json.loads(last)
     assert set(data) == {"planar_2r"} and "laws" in data["planar_2r"]
+
+
+def test_bench_times_every_model_operation_raw_checked_and_unchecked() -> None:
+    """Each RobotModel operation gets raw / checked / unchecked times and their ratios (speed not asserted)."""
+    res = bench_robot("planar_2r", steps=20, repeats=1)
+    ops = res["operations"]
+    assert isinstance(ops, dict)
+    assert set(ops) == {"inertia", "coriolis", "gravity", "nle", "inverse_dynamics", "forward_dynamics", "regressor",
+                        "momentum", "fk", "jacobian", "jacobian_dot_qd"}
+    for name, o in ops.items():
+        assert o["raw_us"] > 0 and o["checked_us"] > 0 and o["unchecked_us"] > 0, name
+        # ratios rounded to 1e-3 from unrounded times; times rounded to 1e-3 us
+        tol = 1e-3 + 1e-3 / o["raw_us"] * (1 + o["unchecked_us"] / o["raw_us"]) + 1e-9
+        assert abs(o["unchecked_ratio"] - o["unchecked_us"] / o["raw_us"]) <= tol, name
