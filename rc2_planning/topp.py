@@ -396,23 +396,40 @@ def _solve(al: FloatArray, bl: FloatArray, au: FloatArray, bu: FloatArray, xlo: 
         own_hi[c0:c1] = np.minimum(x_max, xhi[c0:c1])
     scale = max(1.0, float(np.max(np.where(np.isfinite(own_hi), own_hi, 0.0))), x_start, x_end)
     tol = _X_SLACK * scale
+    # Backward pass. With K = [kl, kh] at i+1, x_i must satisfy, for every lower row (v >= al + bl x) against
+    # v <= kh - x: (bl + 1) x <= kh - al, and for every upper row (v <= au + bu x) against v >= kl - x:
+    # (-1 - bu) x <= au - kl. A row with coefficient d > 0 bounds x from above by rhs / d, d < 0 from below.
+    # Each bound is linear in (kh, kl): kh * Wh + kl * Wl + C, precomputed for all stages at once.
+    M = al.shape[1]
+    d = np.concatenate((bl + 1.0, -1.0 - bu), axis=1)  # (N, 2M)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(d != 0.0, 1.0 / np.where(d != 0.0, d, 1.0), 0.0)
+        base = np.concatenate((-al, au), axis=1) * inv  # rhs without kh, kl, over d
+    is_lower_row = np.zeros(2 * M, dtype=bool)
+    is_lower_row[:M] = True
+    wh = np.where(is_lower_row[None, :], inv, 0.0)
+    wl = np.where(is_lower_row[None, :], 0.0, -inv)
+    up = d > 0.0
+    dn = d < 0.0
+    # rows that bound x from above (d > 0) or below (d < 0); infinite rhs (inert rows) stay infinite
+    Wh_up, Wl_up, C_up = np.where(up, wh, 0.0), np.where(up, wl, 0.0), np.where(up, np.nan_to_num(base, nan=np.inf),
+                                                                                np.inf)
+    Wh_dn, Wl_dn, C_dn = np.where(dn, wh, 0.0), np.where(dn, wl, 0.0), np.where(dn, np.nan_to_num(base, nan=-np.inf),
+                                                                                -np.inf)
+    # d == 0 exactly (bl = -1 or bu = -1): the row asks kh - al >= 0 (lower) or au - kl >= 0 (upper), whatever x
+    flat = d == 0.0
+    flat_stages = np.flatnonzero(np.any(flat, axis=1))
+    flat_lo = {int(i): al[i][flat[i, :M]] for i in flat_stages}
+    flat_up = {int(i): au[i][flat[i, M:]] for i in flat_stages}
     kl = np.empty(N + 1)
     kh = np.empty(N + 1)
     kl[N] = kh[N] = x_end
     for i in range(N - 1, -1, -1):
-        lo_i, hi_i = own_lo[i], own_hi[i]
-        a_l, b_l, a_u, b_u = al[i], bl[i], au[i], bu[i]
-        # v <= kh - x against the lower rows: (b_l + 1) x <= kh - a_l
-        d = b_l + 1.0
-        e = kh[i + 1] - a_l
-        hi_i = min(hi_i, float(np.min(np.where(d > 0.0, e / np.where(d > 0.0, d, 1.0), np.inf))))
-        lo_i = max(lo_i, float(np.max(np.where(d < 0.0, e / np.where(d < 0.0, d, 1.0), -np.inf))))
-        # v >= kl - x against the upper rows: (-1 - b_u) x <= a_u - kl
-        d = -1.0 - b_u
-        e = a_u - kl[i + 1]
-        hi_i = min(hi_i, float(np.min(np.where(d > 0.0, e / np.where(d > 0.0, d, 1.0), np.inf))))
-        lo_i = max(lo_i, float(np.max(np.where(d < 0.0, e / np.where(d < 0.0, d, 1.0), -np.inf))))
-        lo_i = max(lo_i, 0.0)
+        h1, l1 = kh[i + 1], kl[i + 1]
+        hi_i = min(own_hi[i], float((h1 * Wh_up[i] + l1 * Wl_up[i] + C_up[i]).min()))
+        lo_i = max(own_lo[i], float((h1 * Wh_dn[i] + l1 * Wl_dn[i] + C_dn[i]).max()), 0.0)
+        if i in flat_lo and (np.any(flat_lo[i] > h1 + tol) or np.any(flat_up[i] < l1 - tol)):
+            lo_i = math.inf
         if lo_i > hi_i + tol:
             raise ValueError(f"the end state cannot be reached within the limits from s = {s_grid[i]:.6g}")
         kl[i], kh[i] = lo_i, max(hi_i, lo_i)
@@ -424,8 +441,8 @@ def _solve(al: FloatArray, bl: FloatArray, au: FloatArray, bu: FloatArray, xlo: 
     x[0] = min(max(x_start, kl[0]), kh[0])
     for i in range(N):
         xi = x[i]
-        v_hi = min(float(np.min(au[i] + bu[i] * xi)), kh[i + 1] - xi)
-        v_lo = max(float(np.max(al[i] + bl[i] * xi)), kl[i + 1] - xi)
+        v_hi = min(float((au[i] + bu[i] * xi).min()), kh[i + 1] - xi)
+        v_lo = max(float((al[i] + bl[i] * xi).max()), kl[i + 1] - xi)
         vi = v_hi if v_hi >= v_lo else 0.5 * (v_lo + v_hi)  # equal up to round-off when the sets are tight
         xn = min(max(xi + vi, kl[i + 1]), kh[i + 1])
         v[i] = xn - xi
@@ -458,7 +475,7 @@ def _check(rows_check: _Rows, N: int, D: int, x: FloatArray, v: FloatArray, ds: 
 
 def time_optimal(model: ToppModel, path: JointPath, effort_limit: ArrayLike | None = None,
                  velocity_limit: ArrayLike | None = None, acceleration_limit: ArrayLike | None = None,
-                 intervals: int = 1000, subdivisions: int = 4, check_points: int = 16,
+                 intervals: int = 1000, subdivisions: int = 2, check_points: int = 8,
                  margin: float = DEFAULT_MARGIN, sd_start: float = 0.0, sd_end: float = 0.0,
                  use_effort: bool = True, t_start: float = 0.0, max_rounds: int = 10) -> TimeOptimalLaw:
     """The fastest timing of ``path`` under ``|tau| <= effort_limit``, ``|qd| <= velocity_limit``, ``|qdd| <= ...``.
@@ -524,6 +541,9 @@ def time_optimal(model: ToppModel, path: JointPath, effort_limit: ArrayLike | No
         if not np.any(bad):
             law = TimeOptimalLaw(path, s_grid, x, v / (2.0 * ds), t_start, 1.0 + float(np.max(worst)), rounds)
             return law
-        tighten = np.where(bad, tighten + 2.0 * worst + margin, tighten)
+        # tighten the failing intervals with room to spare, and their neighbours a little (their profile moves too)
+        excess = np.where(bad, worst, 0.0)
+        near = np.maximum(np.concatenate(([0.0], excess[:-1])), np.concatenate((excess[1:], [0.0])))
+        tighten = tighten + np.where(bad, 4.0 * excess + margin, near)
     raise ValueError(f"the dense limit check still fails after {max_rounds} rounds (worst excess "
                      f"{float(np.max(worst)):.3g} of a limit): use more intervals")
