@@ -18,8 +18,9 @@ constant on each interval, ``sdd = u_i``, so ``x(s) = x_i + 2 u_i (s - s_i)`` is
 timed motion on the interval is known exactly: ``sd`` is linear in time and the interval lasts
 ``2 (s_{i+1} - s_i) / (sqrt(x_i) + sqrt(x_{i+1}))``. The limits are imposed on the *whole* interval:
 at ``subdivisions + 1`` points of it (both ends included) with the ``x(s)`` of that interval, then
-checked at ``check_points`` further points between those; an interval whose check shows a limit
-exceeded (by more than the margin) is tightened by that amount and the profile is solved again.
+checked at ``check_points`` further points between those (plus a curvature allowance for what lies
+between check points); an interval whose check shows a limit used beyond ``1 - margin`` is tightened
+by four times the excess (its neighbours by the excess) and the profile is solved again.
 The output therefore never exceeds a limit between grid points, which a collocation method (limits
 at the grid points only, then a spline through the timed grid) does not guarantee. The price is
 a duration longer than the continuous optimum by O(1/N).
@@ -199,16 +200,15 @@ def path_coefficients(model: ToppModel, path: JointPath, s: FloatArray) -> PathD
     fast = getattr(model, "unchecked", None)
     rnea = fast.inverse_dynamics if fast is not None else model.inverse_dynamics
     grav = fast.gravity if fast is not None else model.gravity
-    a = np.empty_like(q)
-    b = np.empty_like(q)
-    c = np.empty_like(q)
     zero = np.zeros(n)
-    for j in range(N):
-        qj = q[j]
-        g = grav(qj)
-        c[j] = g
-        a[j] = rnea(qj, zero, dq[j]) - g
-        b[j] = rnea(qj, dq[j], ddq[j]) - g
+    gs, ra, rb = [], [], []
+    for qj, dqj, ddqj in zip(q, dq, ddq):
+        gs.append(grav(qj))
+        ra.append(rnea(qj, zero, dqj))
+        rb.append(rnea(qj, dqj, ddqj))
+    c = np.array(gs, dtype=np.float64).reshape(N, n)
+    a = np.array(ra, dtype=np.float64).reshape(N, n) - c
+    b = np.array(rb, dtype=np.float64).reshape(N, n) - c
     return PathDynamics(np.asarray(s, dtype=np.float64), q, dq, ddq, a, b, c)
 
 
