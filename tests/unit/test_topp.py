@@ -210,6 +210,19 @@ def test_double_integrator_bang_coast_bang_closed_form() -> None:
     assert np.max(np.abs(qd)) <= V * (1 + ROUND_OFF)
 
 
+def test_double_integrator_with_an_initial_speed() -> None:
+    """Start at v0 > 0, stop at L: peak speed vp = sqrt(A L + v0^2 / 2), T = (2 vp - v0) / A (switch at
+    s = (vp^2 - v0^2) / (2 A) = L/4 for L = A = v0 = 1, a grid point)."""
+    L, A, v0 = 1.0, 1.0, 1.0
+    law = time_optimal(PointMass(1, 1.0, A), LinePath([0.0], [L]), intervals=400, margin=0.0, sd_start=v0 / L)
+    vp = math.sqrt(A * L + v0 * v0 / 2.0)
+    assert law.duration == pytest.approx((2.0 * vp - v0) / A, rel=ROUND_OFF)
+    _, qd, _ = law.evaluate(np.array([law.t_start + 1e-12, law.t_end]))
+    np.testing.assert_allclose(qd[:, 0], [v0, 0.0], atol=1e-9)
+    with pytest.raises(ValueError, match="not controllable"):  # too fast to stop within L: v0^2 / (2 A) > L
+        time_optimal(PointMass(1, 1.0, A), LinePath([0.0], [L]), intervals=100, sd_start=1.5)
+
+
 def test_two_joint_straight_line_follows_the_slowest_joint() -> None:
     """A straight line in joint space with per-joint limits: the joint with the least room sets T (002 §22.5.2)."""
     L = np.array([1.0, -2.0])
