@@ -189,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         for label in ("rc2", "toppra", "toppra_interp"):
             if label in r:
                 v = r[label]
-                print(f"  {label:14s} {v['time_s']:13.6f} {v['runtime_s']:12.4f} {v['worst_ratio']:18.6f}")
+                print(f"  {label:14s} {v['time_s']:13.6f} {v['runtime_s']:12.4f} {v['worst_ratio']:18.9f}")
         ours = r["rc2"]
         for label in ("toppra", "toppra_interp"):
             if label in r:
