@@ -16,8 +16,12 @@ accelerations, time_from_start every ``sample_period_s``; header.stamp = start t
 and a diagnostics entry, and nothing is published. The start of a motion is ``start.position``, else
 the latest /joint_states (subscribed only when ``start.position`` is empty), else the end of the last plan.
 
+``timing_law: time_optimal`` times the path itself (straight joint line to a goal, natural spline through
+waypoints) in the minimum time the effort, velocity and acceleration limits allow, with the limits
+holding between samples too (rc2_planning.topp; grid ``time_optimal_intervals``; docs/time_optimal.md).
+
 References:
-    003 ch. 4 (trajectory planning); 002 §21.0.1, §22.4-22.5; docs/architecture.md (topics, bad input).
+    003 ch. 4 (trajectory planning); 002 §21.0.1, §21.0.4, §22.4-22.5; docs/architecture.md (topics, bad input).
 """
 
 from __future__ import annotations
