@@ -31,6 +31,7 @@ References:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 from math import isfinite
 from pathlib import Path
 from typing import Any
@@ -72,6 +73,100 @@ def _mat(x: Any, rows: int, cols: int) -> FloatArray:
 def _vout(x: Any, n: int) -> FloatArray:
     """Pinocchio vector -> (n,) float array (a copy: use it for vectors read out of Pinocchio objects)."""
     return np.array(x, dtype=float).reshape(n)
+
+
+class UncheckedModel:
+    """A :class:`RobotModel`'s operations without argument checks, for control loops (``model.unchecked``).
+
+    Arguments must already be valid: float64 arrays of shape (n,), finite (validate them once at the boundary,
+    e.g. where a node receives a message, or use the checked :class:`RobotModel` methods). Frames are given by
+    index (``model.frame_id(name)``, resolved once); ``frame=None`` is the end-effector frame. Results are
+    fresh arrays, as from the checked methods. Operations: ``inertia(q)``, ``coriolis(q, qd)``, ``gravity(q)``,
+    ``nle(q, qd)``, ``inverse_dynamics(q, qd, qdd)``, ``forward_dynamics(q, qd, tau)``,
+    ``regressor(q, qd, qdd)``, ``momentum(q, qd)``, ``fk(q, frame)``, ``jacobian(q, frame)``,
+    ``jacobian_dot_qd(q, qd, frame)``, with the meaning of the :class:`RobotModel` methods of the same names.
+
+    The per-call cost is Pinocchio's own plus one Python call: for models whose coordinates are Pinocchio's
+    (no continuous joints) and with more than one DOF, the dynamics entries *are* Pinocchio's functions bound
+    to the model's ``Model``/``Data`` (``functools.partial``) and the kinematic ones closures over them. Other
+    models map q to (cos, sin) and reshape 1-DOF results first. Shares the ``Data`` of its :class:`RobotModel`
+    (not thread-safe, as that one).
+    """
+
+    inertia: Any
+    coriolis: Any
+    gravity: Any
+    nle: Any
+    inverse_dynamics: Any
+    forward_dynamics: Any
+    regressor: Any
+    momentum: Any
+    fk: Any
+    jacobian: Any
+    jacobian_dot_qd: Any
+
+    def __init__(self, owner: RobotModel) -> None:
+        model, data = owner._model, owner._data
+        n, npar, ee, zero = owner.nv, owner._n_params, owner._ee_id, owner._zero_v
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        crba, fcj, fkin, ufp = pin.crba, pin.computeFrameJacobian, pin.forwardKinematics, pin.updateFramePlacement
+        gfca = pin.getFrameClassicalAcceleration
+        self.nv = n
+        if owner._identity_map and n > 1:
+            self.inertia = partial(crba, model, data)
+            self.coriolis = partial(pin.computeCoriolisMatrix, model, data)
+            self.gravity = partial(pin.computeGeneralizedGravity, model, data)
+            self.nle = partial(pin.nonLinearEffects, model, data)
+            self.inverse_dynamics = partial(pin.rnea, model, data)
+            self.forward_dynamics = partial(pin.aba, model, data)
+            self.regressor = partial(pin.computeJointTorqueRegressor, model, data)
+
+            def momentum(q: FloatArray, qd: FloatArray) -> FloatArray:
+                p: FloatArray = crba(model, data, q) @ qd
+                return p
+
+            def fk(q: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, q)
+                T: FloatArray = ufp(model, data, ee if frame is None else frame).homogeneous
+                return T
+
+            def jacobian(q: FloatArray, frame: int | None = None) -> FloatArray:
+                J: FloatArray = fcj(model, data, q, ee if frame is None else frame, lwa)
+                return J
+
+            def jacobian_dot_qd(q: FloatArray, qd: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, q, qd, zero)
+                return np.array(gfca(model, data, ee if frame is None else frame, lwa).vector, dtype=float)
+        else:  # coordinates mapped (continuous joints) or 1-DOF results reshaped
+            cfg = owner._config_unchecked
+            self.inertia = lambda q: _mat(crba(model, data, cfg(q)), n, n)
+            self.coriolis = lambda q, qd: _mat(pin.computeCoriolisMatrix(model, data, cfg(q), qd), n, n)
+            self.gravity = lambda q: pin.computeGeneralizedGravity(model, data, cfg(q))
+            self.nle = lambda q, qd: pin.nonLinearEffects(model, data, cfg(q), qd)
+            self.inverse_dynamics = lambda q, qd, qdd: pin.rnea(model, data, cfg(q), qd, qdd)
+            self.forward_dynamics = lambda q, qd, tau: pin.aba(model, data, cfg(q), qd, tau)
+            self.regressor = lambda q, qd, qdd: _mat(pin.computeJointTorqueRegressor(model, data, cfg(q), qd, qdd),
+                                                     n, npar)
+
+            def momentum(q: FloatArray, qd: FloatArray) -> FloatArray:
+                p: FloatArray = _mat(crba(model, data, cfg(q)), n, n) @ qd
+                return p
+
+            def fk(q: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, cfg(q))
+                T: FloatArray = ufp(model, data, ee if frame is None else frame).homogeneous
+                return T
+
+            def jacobian(q: FloatArray, frame: int | None = None) -> FloatArray:
+                return _mat(fcj(model, data, cfg(q), ee if frame is None else frame, lwa), 6, n)
+
+            def jacobian_dot_qd(q: FloatArray, qd: FloatArray, frame: int | None = None) -> FloatArray:
+                fkin(model, data, cfg(q), qd, zero)
+                return np.array(gfca(model, data, ee if frame is None else frame, lwa).vector, dtype=float)
+        self.momentum = momentum
+        self.fk = fk
+        self.jacobian = jacobian
+        self.jacobian_dot_qd = jacobian_dot_qd
 
 
 class RobotModel:
@@ -177,6 +272,8 @@ class RobotModel:
             ee_frame = "tip" if "tip" in self.frame_names else self.frame_names[-1]
         self.ee_frame = ee_frame
         self._ee_id = self.frame_id(ee_frame)
+        #: the same operations without argument checks, for control loops (see :class:`UncheckedModel`)
+        self.unchecked = UncheckedModel(self)
 
     def _derived(self, model: Any) -> RobotModel:
         new = object.__new__(RobotModel)
@@ -206,6 +303,18 @@ class RobotModel:
     def _config(self, q: ArrayLike) -> FloatArray:
         """Our coordinates q (n,) -> Pinocchio configuration (model.nq,)."""
         qa = self._vec(q, "q")
+        if self._identity_map:
+            return qa
+        qc = np.zeros(self._model.nq)
+        for iq, iv in self._plain:
+            qc[iq] = qa[iv]
+        for iq, iv in self._continuous:
+            qc[iq] = np.cos(qa[iv])
+            qc[iq + 1] = np.sin(qa[iv])
+        return qc
+
+    def _config_unchecked(self, qa: FloatArray) -> FloatArray:
+        """Our coordinates (n,) -> Pinocchio configuration, without checks."""
         if self._identity_map:
             return qa
         qc = np.zeros(self._model.nq)
@@ -427,6 +536,95 @@ class RobotModel:
     def link_masses(self) -> FloatArray:
         """(n_bodies,) mass of each body moved by a joint [kg] (fixed-joint links merged in)."""
         return np.array([float(self._model.inertias[j].mass) for j in range(1, self._model.njoints)])
+
+    # ------------------------------------------------------------------ gravity-gradient bound
+    def gravity_hessian_bound(self) -> FloatArray:
+        """Entrywise bound B >= |∂g/∂q (q)| valid for every configuration (analytic, from the model's geometry).
+
+        With U = -sum_i m_i g0^T p_i (002 eqs. (41)-(44)) the gradient ∂g/∂q is the Hessian of U. For two joints
+        a, d on the chain of body i, a = d or a an ancestor of d (H is symmetric), the second derivative of the
+        CoM position p_i is (z = world joint axis, o = a point on it)
+
+        - a, d revolute: z_a x (z_d x (p_i - o_d)), norm <= |p_i - o_d|;
+        - a revolute, d prismatic: z_a x z_d, norm <= 1;
+        - a prismatic: 0 (a translation moves z_d, o_d and p_i together).
+
+        Each is dotted with g0: |g0^T (z_a x v)| = |(g0 x z_a) . v| <= G_a |v| with G_a = |g0 x z_a| when z_a is
+        fixed in the world (every revolute joint above a turns about a parallel axis), else |g0|. |p_i - o_d|
+        is bounded by the triangle inequality along the chain: the joint-placement offsets after d, the full
+        travel of every prismatic joint after d, and the CoM lever of body i. So
+        |H_ad| <= sum_i m_i G_a w_iad = B_ad.
+
+        Returns:
+            (n, n) symmetric, non-negative B [N m/rad]; ``inf`` entries where a prismatic joint has no limit.
+
+        References:
+            002 eq. (76) (the bound α on ||∂g/∂q|| used by PD + gravity regulation and ILC, eqs. (78), (82)).
+        """
+        model = self._model
+        nj = int(model.njoints)
+        g0 = np.array(model.gravity.linear, dtype=float)
+        data = model.createData()
+        pin.computeJointJacobians(model, data, pin.neutral(model))
+        revolute: dict[int, bool] = {}
+        axis_world: dict[int, FloatArray] = {}
+        for j in range(1, nj):
+            Jj = np.array(pin.getJointJacobian(model, data, j, pin.WORLD), dtype=float).reshape(6, int(model.nv))
+            col = Jj[:, int(model.joints[j].idx_v)]
+            revolute[j] = bool(np.linalg.norm(col[3:]) > 1e-12)
+            axis = col[3:] if revolute[j] else col[:3]
+            axis_world[j] = axis / np.linalg.norm(axis)
+        travel: dict[int, float] = {}
+        for j in range(1, nj):
+            if not revolute[j]:
+                iq = int(model.joints[j].idx_q)
+                travel[j] = float(max(abs(model.lowerPositionLimit[iq]), abs(model.upperPositionLimit[iq])))
+        gnorm = float(np.linalg.norm(g0))
+        # z_a keeps its world direction iff every revolute joint above a turns about an axis parallel to it
+        # (those axes are then fixed too, by induction from the base, so checking them at q = 0 suffices)
+        G: dict[int, float] = {}
+        for a in range(1, nj):
+            above = [int(k) for k in model.supports[a]][1:-1]
+            fixed_axis = all(np.linalg.norm(np.cross(axis_world[k], axis_world[a])) <= 1e-12
+                             for k in above if revolute[k])
+            G[a] = float(np.linalg.norm(np.cross(g0, axis_world[a]))) if fixed_axis else gnorm
+        B = np.zeros((self.nv, self.nv))
+        for i in range(1, nj):
+            m_i = float(model.inertias[i].mass)
+            if m_i == 0.0:
+                continue
+            lever = float(np.linalg.norm(np.array(model.inertias[i].lever, dtype=float)))
+            chain = [int(k) for k in model.supports[i]][1:]  # joints from the base to i
+            for pa, a in enumerate(chain):
+                if not revolute[a]:
+                    continue
+                for d in chain[pa:]:
+                    if revolute[d]:
+                        after = chain[chain.index(d) + 1:]
+                        w = lever + sum(float(np.linalg.norm(model.jointPlacements[k].translation)) + travel.get(k, 0.0)
+                                        for k in after)
+                    else:
+                        w = 1.0
+                    ia, id_ = int(model.joints[a].idx_v), int(model.joints[d].idx_v)
+                    B[ia, id_] += m_i * G[a] * w
+                    if ia != id_:
+                        B[id_, ia] += m_i * G[a] * w
+        return B
+
+    def gravity_gradient_bound(self) -> float:
+        """Certified upper bound on α = max_q ||∂g/∂q||₂ (002 eq. (76)): ||B||₂ of :meth:`gravity_hessian_bound`.
+
+        ``||H||₂ <= || |H| ||₂ <= ||B||₂`` for every q because the spectral norm of non-negative matrices is
+        monotone in their entries (Perron-Frobenius). Exact for planar serial arms whose CoMs lie on the
+        link lines (all bounds are reached together with the arm stretched horizontally).
+
+        Returns:
+            α bound [N m/rad] (``inf`` if a prismatic joint has no travel limit).
+        """
+        B = self.gravity_hessian_bound()
+        if not np.all(np.isfinite(B)):
+            return float("inf")
+        return float(np.max(np.linalg.eigvalsh(B))) if B.size else 0.0
 
     # ------------------------------------------------------------------ altered models
     def with_payload(self, mass: float, frame: str | None = None, com: Sequence[float] = (0.0, 0.0, 0.0)) -> RobotModel:

@@ -16,8 +16,12 @@ accelerations, time_from_start every ``sample_period_s``; header.stamp = start t
 and a diagnostics entry, and nothing is published. The start of a motion is ``start.position``, else
 the latest /joint_states (subscribed only when ``start.position`` is empty), else the end of the last plan.
 
+``timing_law: time_optimal`` times the path itself (straight joint line to a goal, natural spline through
+waypoints) in the minimum time the effort, velocity and acceleration limits allow, with the limits
+holding between samples too (rc2_planning.topp; grid ``time_optimal_intervals``; docs/time_optimal.md).
+
 References:
-    003 ch. 4 (trajectory planning); 002 §21.0.1, §22.4-22.5; docs/architecture.md (topics, bad input).
+    003 ch. 4 (trajectory planning); 002 §21.0.1, §21.0.4, §22.4-22.5; docs/architecture.md (topics, bad input).
 """
 
 from __future__ import annotations
@@ -69,6 +73,8 @@ class PlannerParams:
                                   "/joint_trajectory (IK) or both", choices=CARTESIAN_OUTPUTS)
     viscous_friction: tuple[float, ...] = param((), "viscous friction added to the torque check [N m s/rad] "
                                                 "(() = robot YAML default)", low=0.0)
+    time_optimal_intervals: int = param(1000, "grid intervals of timing_law time_optimal (the duration exceeds "
+                                        "the continuous optimum by O(1/N))", low=1, high=1_000_000)
 
 
 @dataclass(frozen=True)
@@ -152,7 +158,7 @@ class PlannerNode(Node):
             self.planner = Planner(
                 self.model, self.p.timing_law, self._limits(), self.p.sample_period_s, self.p.minimize_time,
                 self.p.accel_fraction, self.p.check_effort, self.p.blend_time_s, self.p.start_tolerance,
-                self._friction())
+                self._friction(), topp_intervals=int(self.p.time_optimal_intervals))
             self.start: np.ndarray | None = (
                 np.asarray(self._per_joint(self.sp.position, "start.position", broadcast=False))
                 if self.sp.position else None)
