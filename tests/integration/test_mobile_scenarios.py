@@ -34,7 +34,7 @@ def test_diffdrive_posture_regulation_reaches_the_origin(run_scenario, tmp_path:
     assert len(t) == 1201 and t[-1] == pytest.approx(12.0)
     assert np.hypot(*truth[-1, :2]) < GOAL_POS_TOL
     assert abs(math.remainder(truth[-1, 2], 2 * math.pi)) < GOAL_ANGLE_TOL
-    t_o, odom = _poses(res.bag, "/odom")
+    _t, odom = _poses(res.bag, "/odom")
     assert np.max(np.hypot(*(odom[:, :2] - truth[: len(odom), :2]).T)) < ODOM_TOL
     # the plot a user asks for: the path in the plane
     from rc2_bringup import bag_cli
