@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
@@ -203,6 +203,13 @@ class ControllerNode(Node):
         self.create_subscription(PoseStamped, "controller/pose_setpoint", self.on_pose_setpoint, 10)
         self.create_subscription(Bool, "collision/detected", self.on_collision, rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "collision/residual", self.on_residual, rosutil.STATE_QOS)
+        # force/torque sensing for the interaction laws: each state is answered with the wrench of its own
+        # stamp (the simulator publishes it just before the state; whichever arrives second answers)
+        self.uses_wrench = bool(getattr(self.law, "uses_wrench", False))
+        self._wrench = np.zeros(6)
+        self._wrench_ns = -1
+        if self.uses_wrench:
+            self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench, rosutil.STATE_QOS)
         # preallocated messages (the per-step path allocates as little as it can)
         self.cmd = JointState()
         self.cmd.name = self.joint_names
@@ -348,6 +355,9 @@ class ControllerNode(Node):
             kind, tmsg = self.traj_pending
             self.traj_pending = None
             self._start_trajectory(kind, tmsg, t)
+        if self.uses_wrench and 0 <= self._wrench_ns < ns:
+            self._unanswered = msg  # its wrench is still on its way: on_wrench answers
+            return
         if (self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and not self._got_reference
                 and self.state == "running"):
             self._unanswered = msg  # answered as soon as a trajectory arrives (on_trajectory)
@@ -527,6 +537,19 @@ class ControllerNode(Node):
             self.traj = None
             self.ref.residual[:] = self.residual
             self._switch(self.reflex_law, "reacting", t, "collision detected: reflex along the residual")
+
+    def on_wrench(self, msg: WrenchStamped) -> None:
+        f, m = msg.wrench.force, msg.wrench.torque
+        w = np.array([f.x, f.y, f.z, m.x, m.y, m.z], dtype=float)
+        if not np.isfinite(w).all() or np.abs(w[:3]).max() > 1e4 or np.abs(w[3:]).max() > 1e3:
+            self.reject("wrench", "ft_sensor/wrench: non-finite or beyond 1e4 N / 1e3 N m; ignored")
+            return
+        self._wrench[:] = w
+        self._wrench_ns = rosutil.stamp_ns(msg.header.stamp)
+        self.ref.wrench = self._wrench
+        pending = self._unanswered
+        if pending is not None and rosutil.stamp_ns(pending.header.stamp) <= self._wrench_ns:
+            self._answer_unanswered()
 
     def on_residual(self, msg: JointState) -> None:
         r = np.asarray(msg.effort, dtype=float)

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PointStamped, WrenchStamped
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -53,6 +53,14 @@ from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
 from rc2_sim.camera import PinholeCamera
+from rc2_sim.contact import (
+    ContactParams,
+    FtSensorParams,
+    SurfaceParams,
+    build_environment,
+    build_ft_sensor,
+    contact_summary,
+)
 from rc2_sim.faults import FAULT_TYPES, ActuatorFault
 from rc2_sim.nodes.mobile_host import PARAMETER_GROUPS as MOBILE_PARAMETER_GROUPS
 from rc2_sim.nodes.sim_params import GraphError, ObstacleParams, SimParams
@@ -122,6 +130,7 @@ class CameraParams:
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": SimParams, "velocity_pd.": VelocityPdParams, "disturbance.": DisturbanceParams, "fault.": FaultParams,
     "camera.": CameraParams, "obstacle.<name>.": ObstacleParams,
+    "contact.": ContactParams, "contact.surface.<name>.": SurfaceParams, "ft_sensor.": FtSensorParams,
     **MOBILE_PARAMETER_GROUPS,  # a mobile base (rc2_sim.nodes.mobile_sim)
 }
 
@@ -197,6 +206,10 @@ class SimNode(Node):
         for name in self.p.obstacles:
             op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
             obstacles.append((name, op))
+        self.ctp: ContactParams = rosutil.declare_params(self, ContactParams, "contact.")
+        self.surfaces: dict[str, SurfaceParams] = {
+            name: rosutil.declare_params(self, SurfaceParams, f"contact.surface.{name}.") for name in self.ctp.surfaces}
+        self.ftp: FtSensorParams = rosutil.declare_params(self, FtSensorParams, "ft_sensor.")
         self.sim = self._build_sim(obstacles)
         self.dt = 1.0 / self.p.rate_hz
         self.clock_every = self.p.clock_every or max(1, round(self.p.rate_hz / 100.0))
@@ -222,6 +235,14 @@ class SimNode(Node):
         self.state_pub = self.create_publisher(JointState, "joint_states", rosutil.STATE_QOS)
         self.clock_pub = self.create_publisher(Clock, self.p.clock_topic, rosutil.CLOCK_QOS)
         self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench", rosutil.STATE_QOS)
+        # contact and force sensing (docs/interaction.md): with every state, stamped like it
+        self.ft_pub = (self.create_publisher(WrenchStamped, "ft_sensor/wrench", rosutil.STATE_QOS)
+                       if self.ftp.link else None)
+        self.contact_pub = self.contact_point_pub = None
+        if self.ctp.surfaces:
+            self.contact_pub = self.create_publisher(WrenchStamped, "ground_truth/contact", rosutil.STATE_QOS)
+            self.contact_point_pub = self.create_publisher(PointStamped, "ground_truth/contact_point",
+                                                           rosutil.STATE_QOS)
         # In lockstep the stepping loop takes /joint_commands itself (its own wait set, no executor
         # hop and no thread hand-over per step); free-running, the executor thread delivers them.
         self._direct = self.p.lockstep
@@ -294,8 +315,11 @@ class SimNode(Node):
                                     size=(o.size[0], o.size[1], o.size[2]), radius=o.radius, length=o.length))
             if len(p.gravity) != 3:
                 raise ValueError(f"gravity must have 3 values, got {list(p.gravity)}")
+            environment = build_environment(self.ctp, self.surfaces, spec.ee_frame if spec else "tip")
+            ft_sensor = build_ft_sensor(self.ftp)
             sim = Simulation(
                 urdf, dt=1.0 / p.rate_hz, gravity=(p.gravity[0], p.gravity[1], p.gravity[2]), command_mode=mode,
+                environment=environment, ft_sensor=ft_sensor,
                 viscous_friction=viscous, coulomb_friction=p.coulomb_friction, obstacles=obs,
                 velocity_pd_kp=self.vp.kp, velocity_pd_kd=self.vp.kd, initial_position=p.initial_position,
                 initial_velocity=p.initial_velocity,
@@ -471,7 +495,31 @@ class SimNode(Node):
 
     # --- publishing ---------------------------------------------------------------------------------
 
+    def publish_contact(self) -> None:
+        """ft_sensor/wrench (sensor frame) and ground_truth/contact (+ _point), stamped like the state."""
+        stamp = rosutil.s_to_stamp(self.sim.t)
+        if self.ft_pub is not None:
+            w = WrenchStamped()
+            w.header.stamp, w.header.frame_id = stamp, self.ftp.link
+            ft = np.asarray(self.sim.ft_wrench(), dtype=float)
+            (w.wrench.force.x, w.wrench.force.y, w.wrench.force.z,
+             w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z) = (float(v) for v in ft[:6])
+            self.ft_pub.publish(w)
+        if self.contact_pub is not None and self.contact_point_pub is not None:
+            surface, f, m, point = contact_summary(self.sim.current_contacts())
+            c = WrenchStamped()
+            c.header.stamp, c.header.frame_id = stamp, surface
+            c.wrench.force.x, c.wrench.force.y, c.wrench.force.z = (float(v) for v in f)
+            c.wrench.torque.x, c.wrench.torque.y, c.wrench.torque.z = (float(v) for v in m)
+            self.contact_pub.publish(c)
+            pt = PointStamped()
+            pt.header.stamp, pt.header.frame_id = stamp, "world"
+            pt.point.x, pt.point.y, pt.point.z = (float(v) for v in point)
+            self.contact_point_pub.publish(pt)
+
     def publish_state(self, effort: np.ndarray) -> None:
+        if self.ft_pub is not None or self.contact_pub is not None:
+            self.publish_contact()  # before the state: a controller answering it has its wrench
         msg = self.state_msg
         msg.header.stamp = rosutil.s_to_stamp(self.sim.t)
         msg.position = _darr(self.sim.q)
