@@ -35,6 +35,8 @@ from typing import Literal, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from rc2_control import orientation
+
 Array = NDArray[np.float64]
 Convention = Literal["standard", "modified"]
 
@@ -388,21 +390,20 @@ def planar_points(lengths: Sequence[float], q: Sequence[float] | Array) -> Array
 
 
 def euler_zyz(R: Array) -> Array:
-    """ZYZ Euler angles (phi, theta, psi) of a rotation, theta in (0, pi); 003 (2.19)."""
-    R = np.asarray(R, dtype=float)
-    theta = math.atan2(math.hypot(R[0, 2], R[1, 2]), R[2, 2])
-    phi = math.atan2(R[1, 2], R[0, 2])
-    psi = math.atan2(R[2, 1], -R[2, 0])
-    return np.array([phi, theta, psi])
+    """ZYZ Euler angles (phi, theta, psi), theta in [0, pi]; 003 (2.19)-(2.20).
+
+    Right at the representation singularities theta = 0, pi (phi = 0 there, psi carries the rest);
+    see :func:`rc2_control.orientation.euler_zyz`.
+    """
+    return orientation.euler_zyz(R)
 
 
 def euler_rpy(R: Array) -> Array:
-    """Roll-pitch-yaw angles (phi, theta, psi) with R = Rz(phi) Ry(theta) Rx(psi); 003 eq. (2.22)."""
-    R = np.asarray(R, dtype=float)
-    phi = math.atan2(R[1, 0], R[0, 0])
-    theta = math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))
-    psi = math.atan2(R[2, 1], R[2, 2])
-    return np.array([phi, theta, psi])
+    """Roll-pitch-yaw angles (phi, theta, psi) with R = Rz(phi) Ry(theta) Rx(psi); 003 eq. (2.22).
+
+    Right at pitch theta = ±pi/2 (phi = 0 there); see :func:`rc2_control.orientation.euler_rpy`.
+    """
+    return orientation.euler_rpy(R)
 
 
 def euler_rate_matrix(angles: Sequence[float] | Array, convention: Literal["zyz", "rpy"] = "zyz") -> Array:
