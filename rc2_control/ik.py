@@ -1,0 +1,220 @@
+"""Inverse kinematics of spatial arms: Levenberg-Marquardt under joint limits, and 6-D CLIK.
+
+:class:`LevenbergMarquardtIK` solves T(q) = T_d for the end-effector pose of a
+:class:`rc2_control.model.RobotModel` (or any object with ``fk``, ``jacobian``, ``lower_limit``,
+``upper_limit``), with the joint limits ENFORCED: every iterate is projected onto the box
+[q_min, q_max], so a returned solution is always inside the limits, and a solve only counts as a
+success when its pose error is below the tolerance. The iteration is damped least squares with
+adaptive damping (Levenberg-Marquardt):
+
+    e = [p_d − p; log(R_d Rᵀ)]           (6-D error; the rotation part is ϑ r, 003 (2.27)-(2.28))
+    E = ½ eᵀ W e,   λ = μ (E + λ_0)      (damping grows with the error, shrinks near the solution)
+    Δq = (Jᵀ W J + λ I)⁻¹ Jᵀ W e          (003 ch. 3 damped least-squares inverse; 002 eq. (11))
+    q ← Π_[q_min, q_max](q + Δq)         (accepted when E decreases: μ ← μ/2, else μ ← 4 μ)
+
+with random restarts drawn uniformly inside the limits from a seeded generator when a start
+stalls (so runs are reproducible).
+
+:func:`clik_pose_step` is one step of the 6-D closed-loop inverse kinematics of 003 §3.7 with the
+orientation error of :mod:`rc2_control.orientation`:
+
+* axis-angle: ω = L⁻¹ (Lᵀ ω_d + K_O e_O) so that ė_O = −K_O e_O (003 (3.88)-(3.89));
+* quaternion: ω = ω_d + K_O e_O (003 (3.96));
+* Euler angles: q̇ = J_A^# (ẋ_d + K e) with the analytical Jacobian (003 (3.70)).
+
+References:
+    003 ch. 2 (2.27)-(2.28), ch. 3 §3.7 (CLIK, (3.70), (3.83)-(3.97)); 002 eqs. (9), (11).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rc2_control import orientation as ori
+from rc2_control.kinematics import analytic_jacobian, euler_rpy, euler_zyz
+
+Array = NDArray[np.float64]
+
+#: Default success tolerance on |e| = |[Δp; ϑ r]| (m and rad mixed, 1 mm ~ 1 mrad): 1e-9 is far
+#: below any physical need and reached in one or two Gauss-Newton steps once converging.
+POSE_TOL = 1e-9
+
+
+class PoseModel(Protocol):
+    """What the solvers need from :class:`rc2_control.model.RobotModel`."""
+
+    nv: int
+    lower_limit: Array
+    upper_limit: Array
+
+    def fk(self, q: Array, frame: str | None = None) -> Array: ...
+
+    def jacobian(self, q: Array, frame: str | None = None) -> Array: ...
+
+
+def ik_error(T_d: Array, T: Array) -> Array:
+    """e = [p_d − p; log(R_d Rᵀ)] (6,), the error LM drives to zero (|rotation part| = error angle)."""
+    return np.concatenate([T_d[:3, 3] - T[:3, 3], ori.rotation_vector(T_d[:3, :3] @ T[:3, :3].T)])
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """Result of :meth:`LevenbergMarquardtIK.solve`.
+
+    Attributes:
+        q: joint positions (n,), always inside the limits.
+        success: pose error below the tolerance.
+        error: final |e| (see :func:`ik_error`).
+        iterations: LM iterations over all starts.
+        restarts: number of starts beyond the first.
+    """
+
+    q: Array
+    success: bool
+    error: float
+    iterations: int
+    restarts: int
+
+
+class LevenbergMarquardtIK:
+    """Joint-limited Levenberg-Marquardt IK with seeded random restarts (see the module docstring).
+
+    Args:
+        model: the kinematic model (its ``lower_limit``/``upper_limit`` are the enforced box;
+            infinite limits are replaced by ±π for drawing restarts).
+        frame: frame to place (``None`` = the model's end effector).
+        tol: success tolerance on |e|.
+        max_iter: LM iterations per start.
+        max_restarts: random restarts after the first start.
+        weights: W diagonal (6,), position rows then orientation rows.
+        seed: seed of the restart generator.
+        margin: the box is shrunk by this much on each side [rad or m], so solutions stay strictly
+            inside the limits.
+    """
+
+    def __init__(self, model: PoseModel, frame: str | None = None, *, tol: float = POSE_TOL,
+                 max_iter: int = 100, max_restarts: int = 50, weights: Sequence[float] | None = None,
+                 seed: int = 0, margin: float = 1e-6, lambda0: float = 1e-6, mu0: float = 1e-2) -> None:
+        self.model = model
+        self.frame = frame
+        self.tol = float(tol)
+        self.max_iter = int(max_iter)
+        self.max_restarts = int(max_restarts)
+        self.W = np.ones(6) if weights is None else np.asarray(weights, dtype=float).reshape(6)
+        if not (np.all(self.W > 0) and np.all(np.isfinite(self.W))):
+            raise ValueError(f"weights must be 6 positive finite numbers, got {self.W.tolist()}")
+        lo = np.asarray(model.lower_limit, dtype=float)
+        hi = np.asarray(model.upper_limit, dtype=float)
+        self.lo = np.where(np.isfinite(lo), lo + margin, -np.inf)
+        self.hi = np.where(np.isfinite(hi), hi - margin, np.inf)
+        self._draw_lo = np.where(np.isfinite(lo), self.lo, -math.pi)
+        self._draw_hi = np.where(np.isfinite(hi), self.hi, math.pi)
+        self.lambda0 = float(lambda0)
+        self.mu0 = float(mu0)
+        self.rng = np.random.default_rng(seed)
+        self._eye = np.eye(int(model.nv))
+
+    def random_configuration(self) -> Array:
+        """A configuration drawn uniformly inside the (restart) box."""
+        return np.asarray(self.rng.uniform(self._draw_lo, self._draw_hi), dtype=float)
+
+    def _run(self, T_d: Array, q: Array) -> tuple[Array, float, int]:
+        """One LM start from q (already inside the box): (q, |e|, iterations)."""
+        W = self.W
+        e = ik_error(T_d, self.model.fk(q, self.frame))
+        E = 0.5 * float(e @ (W * e))
+        mu = self.mu0
+        stall = 0
+        for it in range(1, self.max_iter + 1):
+            if math.sqrt(float(e @ e)) < self.tol:
+                return q, math.sqrt(float(e @ e)), it - 1
+            J = self.model.jacobian(q, self.frame)
+            JtW = J.T * W
+            lam = mu * (E + self.lambda0)
+            dq = np.linalg.solve(JtW @ J + lam * self._eye, JtW @ e)
+            q_new = np.clip(q + dq, self.lo, self.hi)
+            e_new = ik_error(T_d, self.model.fk(q_new, self.frame))
+            E_new = 0.5 * float(e_new @ (W * e_new))
+            if E_new < E:
+                stall = stall + 1 if E - E_new < 1e-6 * E and E > 1e-12 else 0
+                q, e, E = q_new, e_new, E_new
+                mu = max(mu * 0.5, 1e-9)
+            else:
+                mu *= 4.0
+                stall += 1
+            if stall > 12 or mu > 1e8:  # stuck in a local minimum (often against a limit): restart
+                return q, math.sqrt(float(e @ e)), it
+        return q, math.sqrt(float(e @ e)), self.max_iter
+
+    def solve(self, T_d: Array, q0: Sequence[float] | Array | None = None) -> IKSolution:
+        """Solve for the pose ``T_d`` (4x4 homogeneous, world frame) from ``q0`` (default: a random start).
+
+        Returns:
+            The best solution found; ``success`` tells whether its error is below ``tol``.
+        """
+        Td = np.asarray(T_d, dtype=float)
+        if Td.shape != (4, 4) or not np.all(np.isfinite(Td)):
+            raise ValueError("T_d must be a finite 4x4 homogeneous transform")
+        q = self.random_configuration() if q0 is None else np.clip(np.asarray(q0, dtype=float), self.lo, self.hi)
+        best_q, best_err, total = q, math.inf, 0
+        for k in range(self.max_restarts + 1):
+            if k > 0:
+                q = self.random_configuration()
+            q, err, its = self._run(Td, q)
+            total += its
+            if err < best_err:
+                best_q, best_err = q, err
+            if best_err < self.tol:
+                return IKSolution(best_q.copy(), True, best_err, total, k)
+        return IKSolution(best_q.copy(), False, best_err, total, self.max_restarts)
+
+
+# --- 6-D CLIK (003 §3.7) -----------------------------------------------------------------------------
+
+
+def clik_pose_step(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float, ko: float,
+                   kind: ori.ErrorKind = "axis_angle", frame: str | None = None,
+                   euler_rate: Array | None = None) -> tuple[Array, Array]:
+    """One 6-D CLIK joint velocity q̇ (n,) and the pose error [e_P; e_O] (6,).
+
+    Args:
+        model: kinematic model.
+        q: joint positions (n,).
+        T_d: desired pose (4x4).
+        v_d: desired [ṗ_d; ω_d] (6,) (for Euler errors the angular part is ignored; pass the Euler
+            rates in ``euler_rate``).
+        kp, ko: position and orientation gains [1/s].
+        kind: orientation error, see :mod:`rc2_control.orientation`.
+        euler_rate: φ̇_d (3,) for the Euler kinds (default 0).
+
+    Returns:
+        (q̇ = J^# v, error); J^# is the Moore-Penrose inverse (J⁻¹ for 6 joints, 002 eq. (9) beyond).
+
+    References:
+        003 (3.70), (3.88)-(3.89) (axis-angle), (3.96) (quaternion).
+    """
+    T = model.fk(q, frame)
+    J = model.jacobian(q, frame)
+    R_d, R_e = T_d[:3, :3], T[:3, :3]
+    e_p = T_d[:3, 3] - T[:3, 3]
+    e_o = ori.orientation_error(R_d, R_e, kind)
+    v_lin = v_d[:3] + kp * e_p
+    if kind == "axis_angle":
+        L = ori.axis_angle_L(R_d, R_e)
+        w = np.linalg.solve(L, L.T @ v_d[3:] + ko * e_o)
+        return np.asarray(np.linalg.pinv(J) @ np.concatenate([v_lin, w]), dtype=float), np.concatenate([e_p, e_o])
+    if kind == "quaternion":
+        w = v_d[3:] + ko * e_o
+        return np.asarray(np.linalg.pinv(J) @ np.concatenate([v_lin, w]), dtype=float), np.concatenate([e_p, e_o])
+    convention = "zyz" if kind == "euler_zyz" else "rpy"
+    angles = euler_zyz(R_e) if convention == "zyz" else euler_rpy(R_e)
+    JA = analytic_jacobian(J, angles, convention)  # type: ignore[arg-type]
+    rate = np.zeros(3) if euler_rate is None else np.asarray(euler_rate, dtype=float)
+    v = np.concatenate([v_lin, rate + ko * e_o])
+    return np.asarray(np.linalg.pinv(JA) @ v, dtype=float), np.concatenate([e_p, e_o])
