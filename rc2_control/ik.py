@@ -178,10 +178,14 @@ class LevenbergMarquardtIK:
 # --- 6-D CLIK (003 §3.7) -----------------------------------------------------------------------------
 
 
-def clik_pose_step(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float, ko: float,
-                   kind: ori.ErrorKind = "axis_angle", frame: str | None = None,
-                   euler_rate: Array | None = None) -> tuple[Array, Array]:
-    """One 6-D CLIK joint velocity q̇ (n,) and the pose error [e_P; e_O] (6,).
+def pose_task(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float, ko: float,
+              kind: ori.ErrorKind = "axis_angle", frame: str | None = None,
+              euler_rate: Array | None = None) -> tuple[Array, Array, Array]:
+    """The 6-D pose task of CLIK at q: (J_task (6 x n), v_task (6,), error [e_P; e_O] (6,)).
+
+    Any q̇ with J_task q̇ = v_task gives ė_P = −kp e_P and the orientation error dynamics of the
+    module docstring; redundancy resolution (:mod:`rc2_control.redundancy`: projected gradient,
+    reduced gradient, task priority, SNS) takes (J_task, v_task) as its first task.
 
     Args:
         model: kinematic model.
@@ -193,11 +197,9 @@ def clik_pose_step(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float
         kind: orientation error, see :mod:`rc2_control.orientation`.
         euler_rate: φ̇_d (3,) for the Euler kinds (default 0).
 
-    Returns:
-        (q̇ = J^# v, error); J^# is the Moore-Penrose inverse (J⁻¹ for 6 joints, 002 eq. (9) beyond).
-
     References:
-        003 (3.70), (3.88)-(3.89) (axis-angle), (3.96) (quaternion).
+        003 (3.70), (3.88)-(3.89) (axis-angle: J_task = J, v = [ṗ_d + kp e_P; L⁻¹ (Lᵀ ω_d + ko e_O)]),
+        (3.96) (quaternion: v = [...; ω_d + ko e_O]), Euler: J_task = J_A, v = [...; φ̇_d + ko e_O].
     """
     T = model.fk(q, frame)
     J = model.jacobian(q, frame)
@@ -205,16 +207,31 @@ def clik_pose_step(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float
     e_p = T_d[:3, 3] - T[:3, 3]
     e_o = ori.orientation_error(R_d, R_e, kind)
     v_lin = v_d[:3] + kp * e_p
+    err = np.concatenate([e_p, e_o])
     if kind == "axis_angle":
         L = ori.axis_angle_L(R_d, R_e)
-        w = np.linalg.solve(L, L.T @ v_d[3:] + ko * e_o)
-        return np.asarray(np.linalg.pinv(J) @ np.concatenate([v_lin, w]), dtype=float), np.concatenate([e_p, e_o])
+        return J, np.concatenate([v_lin, np.linalg.solve(L, L.T @ v_d[3:] + ko * e_o)]), err
     if kind == "quaternion":
-        w = v_d[3:] + ko * e_o
-        return np.asarray(np.linalg.pinv(J) @ np.concatenate([v_lin, w]), dtype=float), np.concatenate([e_p, e_o])
+        return J, np.concatenate([v_lin, v_d[3:] + ko * e_o]), err
     convention = "zyz" if kind == "euler_zyz" else "rpy"
     angles = euler_zyz(R_e) if convention == "zyz" else euler_rpy(R_e)
     JA = analytic_jacobian(J, angles, convention)  # type: ignore[arg-type]
     rate = np.zeros(3) if euler_rate is None else np.asarray(euler_rate, dtype=float)
-    v = np.concatenate([v_lin, rate + ko * e_o])
-    return np.asarray(np.linalg.pinv(JA) @ v, dtype=float), np.concatenate([e_p, e_o])
+    return JA, np.concatenate([v_lin, rate + ko * e_o]), err
+
+
+def clik_pose_step(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float, ko: float,
+                   kind: ori.ErrorKind = "axis_angle", frame: str | None = None,
+                   euler_rate: Array | None = None, qd0: Array | None = None) -> tuple[Array, Array]:
+    """One 6-D CLIK joint velocity q̇ = J_task^# v_task + (I − J_task^# J_task) q̇_0 and the error (6,).
+
+    J^# is the Moore-Penrose inverse (J⁻¹ for 6 joints, 002 eq. (9) beyond); ``qd0`` is an optional
+    preferred joint velocity projected in the null space of the pose task (002 eqs. (12)-(15)).
+    See :func:`pose_task` for the arguments.
+    """
+    J, v, err = pose_task(model, q, T_d, v_d, kp, ko, kind, frame, euler_rate)
+    Jp = np.linalg.pinv(J)
+    qd = Jp @ v
+    if qd0 is not None:
+        qd = qd + np.asarray(qd0, dtype=float) - Jp @ (J @ np.asarray(qd0, dtype=float))
+    return np.asarray(qd, dtype=float), err
