@@ -45,9 +45,13 @@ class Reference:
         xdd: desired end-effector linear acceleration, shape (3,) [m/s^2].
         residual: latest collision residual r (estimate of the external joint torque), shape (n,),
             used by reaction laws; zeros when none is known.
+        rot: optional desired end-effector orientation, rotation matrix (3, 3) in the world frame
+            (the 6-D pose laws; ``None`` = hold the orientation of the first state).
+        w: desired end-effector angular velocity, shape (3,) [rad/s], world frame.
+        wd: desired end-effector angular acceleration, shape (3,) [rad/s^2], world frame.
     """
 
-    __slots__ = ("q", "qd", "qdd", "residual", "tau_ff", "x", "xd", "xdd")
+    __slots__ = ("q", "qd", "qdd", "residual", "rot", "tau_ff", "w", "wd", "x", "xd", "xdd")
 
     def __init__(self, n: int) -> None:
         self.q: Vec = np.zeros(n)
@@ -58,6 +62,9 @@ class Reference:
         self.xd: Vec = np.zeros(3)
         self.xdd: Vec = np.zeros(3)
         self.residual: Vec = np.zeros(n)
+        self.rot: Vec | None = None
+        self.w: Vec = np.zeros(3)
+        self.wd: Vec = np.zeros(3)
 
     @classmethod
     def hold(cls, q: Sequence[float] | Vec) -> Reference:
@@ -86,6 +93,8 @@ class Reference:
             ok = ok and bool(np.isfinite(self.tau_ff).all())
         if self.x is not None:
             ok = ok and bool(np.isfinite(self.x).all() and np.isfinite(self.xd).all() and np.isfinite(self.xdd).all())
+        if self.rot is not None:
+            ok = ok and bool(np.isfinite(self.rot).all() and np.isfinite(self.w).all() and np.isfinite(self.wd).all())
         return ok
 
 
