@@ -244,7 +244,8 @@ def sampled_stability(law_name: str, model: RobotModel, gains: Any, q0: Sequence
         k = float(np.max(np.diag(Kp)))
         rho = abs(1.0 - k * dt)
         ok = rho < MAX_SPECTRAL_RADIUS
-        return StabilityCheck(True, ok, rho, f"kinematic loop |1 − K dt| = {rho:.3g} (K = {k:.4g} 1/s, dt = {dt:.4g} s)")
+        return StabilityCheck(True, ok, rho,
+                              f"kinematic loop |1 − K dt| = {rho:.3g} (K = {k:.4g} 1/s, dt = {dt:.4g} s)")
     if units == "torque":
         Minv = np.linalg.inv(model.inertia(q))
         Ap, Ad = -Minv @ Kp, -Minv @ Kd

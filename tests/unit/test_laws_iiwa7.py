@@ -131,7 +131,7 @@ def test_law_runs_two_seconds_on_iiwa7_with_derived_gains(iiwa: RobotModel, name
     track_err = 0.0
     with Simulation(load_robot_spec("iiwa7").urdf_path, dt=DT, command_mode=cls.command_mode,
                     initial_position=tuple(Q0)) as sim:
-        for k in range(int(round(DURATION / DT))):
+        for k in range(round(DURATION / DT)):
             t = k * DT
             if spec.startswith("track"):
                 s, c = math.sin(math.pi * t), math.cos(math.pi * t)

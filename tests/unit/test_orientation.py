@@ -69,8 +69,8 @@ def test_euler_round_trip_on_random_rotations(convention: str) -> None:
 
 
 def test_axis_angle_and_quaternion_round_trip_including_angle_pi() -> None:
-    Rs = _random_rotations(30) + [ori.rotation_from_axis_angle([1, 2, 3], math.pi),
-                                  ori.rotation_from_axis_angle([0, 0, 1], math.pi - 1e-8), np.eye(3)]
+    Rs = [*_random_rotations(30), ori.rotation_from_axis_angle([1, 2, 3], math.pi),
+          ori.rotation_from_axis_angle([0, 0, 1], math.pi - 1e-08), np.eye(3)]
     for R in Rs:
         r, angle = ori.axis_angle(R)
         assert np.allclose(ori.rotation_from_axis_angle(r, angle), R, atol=1e-9)  # sqrt(eps)-level near π

@@ -7,6 +7,8 @@ joint velocity bounds (SNS).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -54,7 +56,7 @@ def test_null_space_posture_reduces_the_posture_error_and_holds_the_pose(iiwa: R
         q = q + DT * qd
         assert np.linalg.norm(err) < POSE_HOLD
         dist.append(float(np.linalg.norm(q - q_rest)))
-    assert all(b <= a + 1e-9 for a, b in zip(dist, dist[1:]))  # non-increasing
+    assert all(b <= a + 1e-9 for a, b in itertools.pairwise(dist))  # non-increasing
     assert dist[-1] < dist[0] - 0.1  # and it moved along the self-motion
 
 
