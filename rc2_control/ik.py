@@ -59,8 +59,24 @@ class PoseModel(Protocol):
 
 
 def ik_error(T_d: Array, T: Array) -> Array:
-    """e = [p_d − p; log(R_d Rᵀ)] (6,), the error LM drives to zero (|rotation part| = error angle)."""
-    return np.concatenate([T_d[:3, 3] - T[:3, 3], ori.rotation_vector(T_d[:3, :3] @ T[:3, :3].T)])
+    """e = [p_d − p; log(R_d Rᵀ)] (6,), the error LM drives to zero (|rotation part| = error angle).
+
+    Scalar fast path of :func:`rc2_control.orientation.rotation_vector` away from ϑ = π (it runs in the
+    LM inner loop).
+    """
+    E = T_d[:3, :3] @ T[:3, :3].T
+    vx, vy, vz = float(E[2, 1] - E[1, 2]), float(E[0, 2] - E[2, 0]), float(E[1, 0] - E[0, 1])
+    s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin ϑ
+    c = 0.5 * (float(E[0, 0] + E[1, 1] + E[2, 2]) - 1.0)
+    out = np.empty(6)
+    out[:3] = T_d[:3, 3] - T[:3, 3]
+    if c > -0.99:  # ϑ < ~172°: the skew part is well conditioned
+        angle = math.atan2(0.5 * s2, c)
+        k = 0.5 if s2 < 1e-12 else angle / s2  # ϑ / (2 sin ϑ) -> 1/2 as ϑ -> 0
+        out[3], out[4], out[5] = k * vx, k * vy, k * vz
+    else:
+        out[3:] = ori.rotation_vector(E)
+    return out
 
 
 @dataclass(frozen=True)
@@ -90,17 +106,20 @@ class LevenbergMarquardtIK:
             infinite limits are replaced by ±π for drawing restarts).
         frame: frame to place (``None`` = the model's end effector).
         tol: success tolerance on |e|.
-        max_iter: LM iterations per start.
+        max_iter: LM iterations per start (short starts and many restarts: a start that has not
+            converged in 15 iterations is usually stuck against a limit or in a local minimum;
+            measured on iiwa7: 28 iterations per pose on average, against 108 with 100 per start).
         max_restarts: random restarts after the first start.
         weights: W diagonal (6,), position rows then orientation rows.
         seed: seed of the restart generator.
+        lambda0, mu0: damping λ = μ (E + λ0), μ starting at mu0 (halved on success, ×4 on failure).
         margin: the box is shrunk by this much on each side [rad or m], so solutions stay strictly
             inside the limits.
     """
 
     def __init__(self, model: PoseModel, frame: str | None = None, *, tol: float = POSE_TOL,
-                 max_iter: int = 100, max_restarts: int = 50, weights: Sequence[float] | None = None,
-                 seed: int = 0, margin: float = 1e-6, lambda0: float = 1e-6, mu0: float = 1e-2) -> None:
+                 max_iter: int = 15, max_restarts: int = 100, weights: Sequence[float] | None = None,
+                 seed: int = 0, margin: float = 1e-6, lambda0: float = 1e-6, mu0: float = 0.3) -> None:
         self.model = model
         self.frame = frame
         self.tol = float(tol)

@@ -139,7 +139,7 @@ def joint_trajectory_from_se3(model: _JointModel, line: SE3Line, q_init: ArrayLi
         ValueError: a sample has no IK solution within ``tol`` inside the joint limits.
     """
     smp = line.sample(dt)
-    ik = LevenbergMarquardtIK(model, tol=tol, max_restarts=0)
+    ik = LevenbergMarquardtIK(model, tol=tol, max_iter=100, max_restarts=0)
     q = np.asarray(q_init, dtype=np.float64).copy()
     n = q.shape[0]
     Q = np.empty((smp.t.size, n))

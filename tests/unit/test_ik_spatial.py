@@ -113,3 +113,15 @@ def test_clik_quaternion_error_angle_follows_tan_quarter_law(iiwa: RobotModel) -
             theta = ori.axis_angle(T_d[:3, :3] @ iiwa.fk(q)[:3, :3].T)[1]
             predicted = 4.0 * math.atan(math.tan(theta0 / 4.0) * math.exp(-K * k * DT / 2.0))
             assert abs(theta - predicted) < RATE_TOL * theta0
+
+
+def test_ik_error_fast_path_equals_the_rotation_logarithm() -> None:
+    from rc2_control.ik import ik_error
+
+    rng = np.random.default_rng(9)
+    for scale in (1e-9, 0.5, 1.5, 3.1):  # angles from ~0 to beyond the fast path's ~172° switch
+        for _ in range(50):
+            A = ori.transform(ori.rotation_from_vector(rng.normal(size=3) * scale), rng.normal(size=3))
+            B = ori.transform(np.eye(3), rng.normal(size=3))
+            expected = np.concatenate([A[:3, 3] - B[:3, 3], ori.rotation_vector(A[:3, :3])])
+            assert np.allclose(ik_error(A, B), expected, atol=1e-9)  # near π the axis is known to ~1e-9
