@@ -273,3 +273,28 @@ def refuse_unstable_gains(law_name: str, model: RobotModel, gains: Any, q0: Sequ
                          f"believed inertia; derived defaults would be "
                          + ", ".join(f"{k}={tuple(round(x, 4) for x in v)}" for k, v in hint.items()))
     return check
+
+
+def startup_gains(law_name: str, model: RobotModel, q0: Sequence[float] | Array, dt: float,
+                  given: Any = None, omega: float | None = None, zeta: float = DEFAULT_ZETA) -> tuple[Any, str]:
+    """What a controller does at start-up: derive gains when none are given, then refuse unstable ones.
+
+    Args:
+        law_name: registry name of the law.
+        model: the believed model.
+        q0: the first joint state (n,).
+        dt: the controller's sampling period [s] (the simulator's step in lockstep).
+        given: the user's gains dataclass, or ``None`` to derive them (:func:`derive_gains`).
+        omega, zeta: bandwidth [rad/s] and damping ratio of derived gains.
+
+    Returns:
+        (gains, a one-line message for the log: derived or given, and the stability verdict).
+
+    Raises:
+        ValueError: the gains are decidably unstable at ``dt`` (:func:`refuse_unstable_gains`).
+    """
+    gains = derive_gains(law_name, model, q0, dt, omega, zeta) if given is None else given
+    check = refuse_unstable_gains(law_name, model, gains, q0, dt)
+    origin = (f"derived from the believed inertia at q0 (ω = {default_bandwidth(dt, omega):.4g} rad/s, ζ = {zeta:g})"
+              if given is None else "given")
+    return gains, f"gains of '{law_name}' {origin}; {check.message}"

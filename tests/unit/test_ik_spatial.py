@@ -125,3 +125,17 @@ def test_ik_error_fast_path_equals_the_rotation_logarithm() -> None:
             B = ori.transform(np.eye(3), rng.normal(size=3))
             expected = np.concatenate([A[:3, 3] - B[:3, 3], ori.rotation_vector(A[:3, :3])])
             assert np.allclose(ik_error(A, B), expected, atol=1e-9)  # near π the axis is known to ~1e-9
+
+
+def test_lm_solves_scara_poses_with_its_prismatic_joint_inside_the_stroke() -> None:
+    # 4 DOF: a FK pose fixes x, y, z and the yaw; the other two orientation rows are identically zero
+    # in J (the damping handles the rank deficiency), the error there is zero by construction
+    scara = RobotModel.from_robot("scara")
+    _qs, poses = reachable_poses(scara, 50, seed=4)
+    ik = LevenbergMarquardtIK(scara, seed=2)
+    sols = [ik.solve(T) for T in poses]
+    assert sum(s.success for s in sols) >= SUCCESS_RATE * len(sols)
+    for s, T_d in zip(sols, poses, strict=True):
+        assert np.all(s.q >= scara.lower_limit) and np.all(s.q <= scara.upper_limit)
+        if s.success:
+            assert np.linalg.norm(scara.fk(s.q)[:3, 3] - T_d[:3, 3]) < CHECK_TOL

@@ -168,3 +168,16 @@ def test_law_runs_two_seconds_on_iiwa7_with_derived_gains(iiwa: RobotModel, name
         assert np.linalg.norm(kin.planar_pose_from_transform(T)[:2] - planar_goal) < PLANAR
     else:  # pragma: no cover
         raise AssertionError(spec)
+
+
+def test_startup_gains_derive_when_none_are_given_and_refuse_unstable_ones(iiwa: RobotModel) -> None:
+    gains, msg = G.startup_gains("computed_torque", iiwa, Q0, DT)
+    assert gains == G.derive_gains("computed_torque", iiwa, Q0, DT) and "derived" in msg
+    _same, msg = G.startup_gains("pd_gravity", iiwa, Q0, DT, given=G.derive_gains("pd_gravity", iiwa, Q0, DT))
+    assert "given" in msg and "stable" in msg
+    with pytest.raises(ValueError, match="derived defaults would be"):
+        G.startup_gains("pd_gravity", iiwa, Q0, DT, given=LAWS["pd_gravity"].Gains())
+    # the same scenario (no gains given) on the planar arm: derived there too, and stable
+    planar = RobotModel.from_robot("planar_2r")
+    g2, _msg = G.startup_gains("pd_gravity", planar, np.array([0.3, 0.2]), DT)
+    assert len(g2.kp) == 2
