@@ -253,12 +253,9 @@ def orientation_error(R_d: Array, R_e: Array, kind: ErrorKind = "axis_angle") ->
         return np.asarray(0.5 * (np.cross(Re[:, 0], Rd[:, 0]) + np.cross(Re[:, 1], Rd[:, 1])
                                  + np.cross(Re[:, 2], Rd[:, 2])), dtype=float)
     if kind == "quaternion":
-        qd = quaternion_from_matrix(Rd)
-        qe = quaternion_from_matrix(Re)
-        if float(qd @ qe) < 0:  # the same rotation as −Q_e, closer to Q_d: the shorter way round
-            qe = -qe
-        eps_d, eps_e = qd[:3], qe[:3]
-        return np.asarray(qe[3] * eps_d - qd[3] * eps_e - np.cross(eps_d, eps_e), dtype=float)
+        # ΔQ = Q_d * Q_e⁻¹ is the quaternion of R_d R_eᵀ; its vector part is η_e ε_d − η_d ε_e − S(ε_d) ε_e
+        # (003 (3.91)), taken with Δη ≥ 0 (the shorter way round)
+        return np.asarray(quaternion_from_matrix(Rd @ Re.T)[:3], dtype=float)
     if kind == "euler_zyz":
         return _wrap(euler_zyz(Rd) - euler_zyz(Re))
     if kind == "euler_rpy":

@@ -131,3 +131,13 @@ def test_axis_angle_error_derivative_is_LT_omega_d_minus_L_omega_e() -> None:
 def test_orientation_error_rejects_an_unknown_kind() -> None:
     with pytest.raises(ValueError, match="kind"):
         ori.orientation_error(np.eye(3), np.eye(3), "rodrigues")  # type: ignore[arg-type]
+
+
+def test_quaternion_error_is_the_book_formula() -> None:
+    for Rd, Re in zip(_random_rotations(20, seed=21), _random_rotations(20, seed=22), strict=True):
+        qd, qe = ori.quaternion_from_matrix(Rd), ori.quaternion_from_matrix(Re)
+        if float(qd @ qe) < 0:  # −Q_e is the same rotation; the book's Δη ≥ 0 picks this sign
+            qe = -qe
+        eps_d, eps_e = qd[:3], qe[:3]
+        book = qe[3] * eps_d - qd[3] * eps_e - np.cross(eps_d, eps_e)  # 003 (3.91)
+        assert np.allclose(ori.orientation_error(Rd, Re, "quaternion"), book, atol=EXACT)
