@@ -254,3 +254,142 @@ def clik_pose_step(model: PoseModel, q: Array, T_d: Array, v_d: Array, kp: float
     if qd0 is not None:
         qd = qd + np.asarray(qd0, dtype=float) - Jp @ (J @ np.asarray(qd0, dtype=float))
     return np.asarray(qd, dtype=float), err
+
+
+# --- decoupled solution of a 7-DOF arm with spherical shoulder and wrist (S-R-S, e.g. iiwa7) ------------
+
+
+def _rz(a: float) -> Array:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _wrap_pi(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def two_axis_angles(A: Array, u: Array, w: Array, tol: float = 1e-9) -> list[tuple[float, float]]:
+    """All (α, β) with Rz(α) A Rz(β) u = w (|u| = |w|): two successive rotations about z axes.
+
+    The z row gives w_z = (Aᵀe_z)ᵀ Rz(β) u = P cos β + Q sin β + const (two β at most), then α turns
+    the xy projection of A Rz(β) u onto that of w (the subproblem behind the decoupled solutions of
+    003 ch. 2: spherical wrist angles, and here the spherical shoulder too).
+    """
+    a = A[2]
+    P = a[0] * u[0] + a[1] * u[1]
+    Q = a[1] * u[0] - a[0] * u[1]
+    R = w[2] - a[2] * u[2]
+    h = math.hypot(P, Q)
+    if h < tol:  # u along the second axis (or A maps it to z): β is free, keep β = 0
+        betas = [0.0]
+    else:
+        c = R / h
+        if abs(c) > 1.0 + 1e-9:
+            return []
+        d = math.acos(max(-1.0, min(1.0, c)))
+        base = math.atan2(Q, P)
+        betas = [base + d] if d < 1e-12 else [base + d, base - d]
+    out = []
+    for b in betas:
+        x = A @ (_rz(b) @ u)
+        if math.hypot(x[0], x[1]) < tol:  # on the first axis: α is free
+            alpha = 0.0
+        else:
+            alpha = math.atan2(w[1], w[0]) - math.atan2(x[1], x[0])
+        out.append((_wrap_pi(alpha), _wrap_pi(b)))
+    return out
+
+
+#: Link frames of iiwa7's URDF, base to flange.
+IIWA_LINKS: tuple[str, ...] = tuple(f"lbr_iiwa_link_{k}" for k in range(1, 8))
+
+
+class SphericalWristIK:
+    """Decoupled IK of a 7-DOF S-R-S arm (iiwa7): joint 3 given, position then orientation.
+
+    The shoulder S (joints 1-3 meet there), the elbow (joint 4) and the wrist centre W (joints 5-7
+    meet there) make the 7-DOF arm a 6-DOF one with a spherical wrist once q3 (the redundancy
+    parameter) is chosen:
+
+    1. W = p_d − R_d d_W (d_W: W in the tool frame, constant);
+    2. q4 from |W − S|² = C0 + C1 cos q4 + C2 sin q4 (two elbow solutions);
+    3. q1, q2 from Rz(q1) A_2 Rz(q2) u(q3, q4) = W − S (two shoulder solutions, :func:`two_axis_angles`);
+    4. q5, q6, q7 from R_4ᵀ R_d (two wrist solutions), as for a spherical wrist (003 ch. 2, (S2.x)
+       spherical wrist: inverse orientation from ZYZ-like angles).
+
+    Up to 8 solutions per q3; those inside the joint limits are returned, nearest to ``q_ref`` first.
+
+    Args:
+        model: kinematic model with the URDF frames below.
+        link_frames: the 7 link frames (joint k moves link_frames[k-1]) — their origins give S
+            (link 2), the elbow (link 4) and W (link 6).
+
+    Raises:
+        ValueError: the geometry is not S-R-S (axes 1-3 or 5-7 do not meet, checked at random q).
+
+    References:
+        003 ch. 2 (inverse kinematics: decoupling of position and orientation for a spherical wrist).
+    """
+
+    def __init__(self, model: PoseModel, link_frames: Sequence[str] = IIWA_LINKS, frame: str | None = None,
+                 tol: float = 1e-9) -> None:
+        if len(link_frames) != 7 or model.nv != 7:
+            raise ValueError("SphericalWristIK is for 7-joint arms (7 link frames)")
+        self.model, self.frames, self.frame, self.tol = model, tuple(link_frames), frame, float(tol)
+        z = np.zeros(7)
+        R0 = [np.eye(3)] + [model.fk(z, f)[:3, :3] for f in self.frames]
+        self.A = [R0[k].T @ R0[k + 1] for k in range(7)]  # fixed rotation before joint k+1's Rz(q)
+        T_tool0 = model.fk(z, frame)
+        self.A_tool = R0[7].T @ T_tool0[:3, :3]
+        self.S = model.fk(z, self.frames[1])[:3, 3]
+        W0 = model.fk(z, self.frames[5])[:3, 3]
+        self.d_W = T_tool0[:3, :3].T @ (W0 - T_tool0[:3, 3])
+        rng = np.random.default_rng(0)
+        for _ in range(3):  # S and d_W must not depend on q: the geometry is S-R-S
+            q = rng.uniform(-1.0, 1.0, 7)
+            T = model.fk(q, frame)
+            W = model.fk(q, self.frames[5])[:3, 3]
+            if (np.linalg.norm(model.fk(q, self.frames[1])[:3, 3] - self.S) > 1e-9
+                    or np.linalg.norm(T[:3, :3].T @ (W - T[:3, 3]) - self.d_W) > 1e-9):
+                raise ValueError("the arm is not S-R-S (shoulder or wrist axes do not meet): no decoupled solution")
+        sw2 = []
+        for q4 in (0.0, 0.5 * math.pi, math.pi):
+            qq = np.zeros(7)
+            qq[3] = q4
+            sw2.append(float(np.sum((model.fk(qq, self.frames[5])[:3, 3] - self.S) ** 2)))
+        self.C0 = 0.5 * (sw2[0] + sw2[2])
+        self.C1 = 0.5 * (sw2[0] - sw2[2])
+        self.C2 = sw2[1] - self.C0
+        self.lo = np.asarray(model.lower_limit, dtype=float)
+        self.hi = np.asarray(model.upper_limit, dtype=float)
+
+    def solve_all(self, T_d: Array, q3: float, q_ref: Array | None = None) -> list[Array]:
+        """Every solution (7,) inside the joint limits for the pose T_d with joint 3 at ``q3``."""
+        Td = np.asarray(T_d, dtype=float)
+        R_d, p_d = Td[:3, :3], Td[:3, 3]
+        w = p_d + R_d @ self.d_W - self.S
+        h = math.hypot(self.C1, self.C2)
+        c = (float(w @ w) - self.C0) / h
+        if abs(c) > 1.0 + 1e-9:
+            return []
+        d = math.acos(max(-1.0, min(1.0, c)))
+        base = math.atan2(self.C2, self.C1)
+        sols: list[Array] = []
+        for q4 in {_wrap_pi(base + d), _wrap_pi(base - d)}:
+            qq = np.zeros(7)
+            qq[2], qq[3] = q3, q4
+            u = self.A[1].T @ (self.model.fk(qq, self.frames[5])[:3, 3] - self.S)  # S->W in frame 2's joint axes
+            for q1, q2 in two_axis_angles(self.A[1], u, w):
+                qq[0], qq[1] = q1, q2
+                R4 = self.model.fk(qq, self.frames[3])[:3, :3]
+                M = self.A[4].T @ R4.T @ R_d @ self.A_tool.T  # = Rz(q5) A6 Rz(q6) A7 Rz(q7)
+                for q5, q6 in two_axis_angles(self.A[5], self.A[6][:, 2], M[:, 2]):
+                    N = (_rz(q5) @ self.A[5] @ _rz(q6) @ self.A[6]).T @ M
+                    q7 = math.atan2(N[1, 0], N[0, 0])
+                    q = np.array([q1, q2, q3, q4, q5, q6, q7])
+                    if np.all(q >= self.lo) and np.all(q <= self.hi):
+                        sols.append(q)
+        ok = [q for q in sols if float(np.linalg.norm(ik_error(Td, self.model.fk(q, self.frame)))) < self.tol]
+        if q_ref is not None:
+            ok.sort(key=lambda q: float(np.linalg.norm(q - q_ref)))
+        return ok

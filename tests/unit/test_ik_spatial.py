@@ -139,3 +139,31 @@ def test_lm_solves_scara_poses_with_its_prismatic_joint_inside_the_stroke() -> N
         assert np.all(s.q >= scara.lower_limit) and np.all(s.q <= scara.upper_limit)
         if s.success:
             assert np.linalg.norm(scara.fk(s.q)[:3, 3] - T_d[:3, 3]) < CHECK_TOL
+
+
+def test_decoupled_srs_solution_recovers_the_configuration_and_only_valid_ones(iiwa: RobotModel) -> None:
+    from rc2_control.ik import SphericalWristIK
+
+    ik = SphericalWristIK(iiwa)
+    qs, poses = reachable_poses(iiwa, N_POSES, seed=33)
+    for q, T_d in zip(qs, poses, strict=True):
+        sols = ik.solve_all(T_d, float(q[2]), q_ref=q)  # joint 3 = the redundancy parameter
+        assert sols and np.linalg.norm(sols[0] - q) < 1e-6  # the original is one of the (up to 8) solutions
+        assert len(sols) <= 8
+        for s in sols:
+            assert np.all(s >= iiwa.lower_limit) and np.all(s <= iiwa.upper_limit)
+            assert np.linalg.norm(iiwa.fk(s)[:3, 3] - T_d[:3, 3]) < CHECK_TOL
+    far = np.eye(4)
+    far[:3, 3] = [2.0, 0.0, 0.4]
+    assert ik.solve_all(far, 0.0) == []  # out of reach: no elbow angle
+
+
+def test_decoupled_solution_refuses_arms_it_does_not_fit(iiwa: RobotModel) -> None:
+    from rc2_control.ik import SphericalWristIK
+
+    with pytest.raises(ValueError, match="7-joint"):
+        SphericalWristIK(RobotModel.from_robot("scara"))
+    # link 5's origin in place of link 6's: not where the wrist axes meet (it moves with q6 in the tool frame)
+    frames = [f"lbr_iiwa_link_{k}" for k in (1, 2, 3, 4, 5, 5, 7)]
+    with pytest.raises(ValueError, match="not S-R-S"):
+        SphericalWristIK(iiwa, frames)
