@@ -1,0 +1,76 @@
+"""Bag-backed tests of the iiwa7 scenarios (config/scenarios/iiwa7_*.yaml, issue 16).
+
+Each scenario runs through ``rc2 launch`` (lockstep, 1 kHz); the recorded /joint_states are checked
+against closed forms computed with rc2's model (the believed model is the true one in these
+scenarios). The simulator integrates with semi-implicit Euler and holds each command one step,
+which sets the tolerances.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rc2_control import orientation as ori
+from rc2_control.model import RobotModel
+
+pytestmark = pytest.mark.integration
+
+Q0 = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1])
+
+
+@pytest.fixture(scope="module")
+def model() -> RobotModel:
+    return RobotModel.from_robot("iiwa7")
+
+
+def _run(run_scenario, name):  # type: ignore[no-untyped-def]
+    res = run_scenario(name)
+    assert res.returncode == 0, res.stdout
+    assert "no /joint_commands for the state" not in res.stdout, res.stdout  # no lockstep timeout
+    return res
+
+
+def test_iiwa7_gravity_compensation_keeps_the_arm_still(run_scenario) -> None:  # type: ignore[no-untyped-def]
+    js = _run(run_scenario, "iiwa7_gravity_compensation").bag.joint_states()
+    assert js.t.size >= 1000
+    HOLD = 1e-6  # exact model: the residual acceleration is round-off of g(q) (~1e-12 N m) over 1 s
+    assert np.abs(js.position - Q0).max() < HOLD
+
+
+def test_iiwa7_computed_torque_tracks_the_quintic(run_scenario) -> None:  # type: ignore[no-untyped-def]
+    res = _run(run_scenario, "iiwa7_computed_torque")
+    js, ref = res.bag.joint_states(), res.bag.joint_states("/controller/reference")
+    index = {round(t * 1e9): i for i, t in enumerate(js.t)}
+    pairs = [(k, index[round(t * 1e9)]) for k, t in enumerate(ref.t) if round(t * 1e9) in index]
+    e = np.array([ref.position[k] - js.position[i] for k, i in pairs])
+    assert len(pairs) > 1500
+    # the arm starts on the trajectory: the error is what the 1 kHz sampling and the one-step command
+    # hold leave (measured 6e-5 rad); 5e-4 is ~8x that and far below the 0.4 rad of motion
+    TRACK = 5e-4
+    assert np.abs(e).max() < TRACK
+    goal = np.array([0.5, 0.3, 0.2, -1.6, -0.1, 1.1, 0.6])
+    assert np.abs(js.position[-1] - goal).max() < 1e-4  # 0.5 s after the end: e^{-10}-decayed lag
+
+
+def test_iiwa7_cartesian_pose_reaches_the_point_with_orientation_held(run_scenario, model) -> None:  # type: ignore[no-untyped-def]
+    """pose_fl: on the exact model p̈ = a (002 eq. (121)): e(t) = e0 (1 + ωt) e^{-ωt}, ω = 20 rad/s (ė0 = 0)."""
+    res = _run(run_scenario, "iiwa7_cartesian_pose")
+    js = res.bag.joint_states()
+    p_d = np.array([0.55, 0.15, 0.55])
+    T0 = model.fk(Q0)
+    e0 = p_d - T0[:3, 3]
+    w = 20.0
+    worst_lin, worst_ang = 0.0, 0.0
+    for t, q in zip(js.t, js.position, strict=True):
+        T = model.fk(q)
+        predicted = e0 * (1 + w * t) * np.exp(-w * t)
+        worst_lin = max(worst_lin, float(np.linalg.norm((p_d - T[:3, 3]) - predicted)))
+        worst_ang = max(worst_ang, ori.axis_angle(T0[:3, :3] @ T[:3, :3].T)[1])
+    # sampling + one-step hold shift the discrete poles by ~ω dt / 2 = 1 %: 2 % of |e0| leaves room
+    assert worst_lin < 2e-2 * np.linalg.norm(e0)
+    assert worst_ang < 1e-3  # the orientation is held (measured ~4e-5 rad during the transient) [rad]
+    ee = [m.pose for _, m in res.bag.messages("/controller/ee_pose")][-1]
+    assert np.allclose([ee.position.x, ee.position.y, ee.position.z], p_d, atol=1e-6)
+    quat = np.array([ee.orientation.x, ee.orientation.y, ee.orientation.z, ee.orientation.w])
+    assert ori.axis_angle(ori.matrix_from_quaternion(quat) @ T0[:3, :3].T)[1] < 1e-5
