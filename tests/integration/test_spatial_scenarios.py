@@ -74,3 +74,37 @@ def test_iiwa7_cartesian_pose_reaches_the_point_with_orientation_held(run_scenar
     assert np.allclose([ee.position.x, ee.position.y, ee.position.z], p_d, atol=1e-6)
     quat = np.array([ee.orientation.x, ee.orientation.y, ee.orientation.z, ee.orientation.w])
     assert ori.axis_angle(ori.matrix_from_quaternion(quat) @ T0[:3, :3].T)[1] < 1e-5
+
+
+def test_iiwa7_collision_on_link_5_detected_isolated_identified(run_scenario, model) -> None:  # type: ignore[no-untyped-def]
+    """iiwa7_collision: 18 N / 12 N on link 5 during [0.5, 1.0) s; r ~ J_cᵀ F (002 §20.3.3)."""
+    from rc2_control.collision import isolate
+
+    res = _run(run_scenario, "iiwa7_collision")
+    msgs = res.bag.messages("/collision/residual")
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _ns, m in msgs])
+    r = np.array([list(m.effort) for _ns, m in msgs])
+    NOISE = 1e-6  # exact model: the collision-free residual is round-off (~1e-14 N m measured)
+    THRESHOLD = 0.2  # the scenario's [N m]
+    assert np.abs(r[t < 0.5]).max() < NOISE
+    assert np.abs(r[:, 5:]).max() < NOISE  # joints 6, 7 are beyond the contact link: J_c has zero columns
+    above = np.any(np.abs(r) > THRESHOLD, axis=1)
+    assert 0.5 <= t[np.argmax(above)] <= 0.505  # K_I = 200 and a ~1.7 N m step on joint 4: a few samples
+    # isolated to link 5 once r_5 has risen over its threshold (the first samples, and the decay after
+    # the force, see joint 4 alone: r_5 is the smallest component)
+    during = (t >= 0.505) & (t < 1.0)
+    assert all(isolate(x, THRESHOLD) == 4 for x in r[during])
+    js = res.bag.joint_states()
+    k_of = {round(tk * 1e9): k for k, tk in enumerate(js.t)}
+    IDENTIFY = 0.05  # the issue's 5 % (measured 0.6 %: r lags J_cᵀ F by 5 ms while the arm yields)
+    checked = 0
+    for _ns, w in res.bag.messages("/collision/wrench"):
+        tw = w.header.stamp.sec + 1e-9 * w.header.stamp.nanosec
+        if not (0.55 <= tw < 1.0):
+            continue
+        assert w.header.frame_id == "lbr_iiwa_link_5"
+        F = model.fk(js.position[k_of[round(tw * 1e9)]], "lbr_iiwa_link_5")[:3, :3] @ np.array([18.0, 0.0, 12.0])
+        F_hat = np.array([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+        assert np.linalg.norm(F_hat - F) < IDENTIFY * np.linalg.norm(F)
+        checked += 1
+    assert checked > 20
