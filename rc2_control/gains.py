@@ -78,7 +78,7 @@ GAIN_UNITS: dict[str, str] = {
     "cartesian_fl": "task_acceleration",
     "pose_pd": "cartesian_stiffness_joint_damping", "pose_fl": "task_acceleration",
     "kinematic_joint": "velocity", "kinematic_cartesian": "velocity", "kinematic_obstacle_avoidance": "velocity",
-    "kinematic_sns": "velocity", "kinematic_task_priority": "velocity",
+    "kinematic_sns": "velocity", "kinematic_task_priority": "velocity", "pose_clik": "velocity",
     "zero": "none", "gravity_compensation": "none",
 }
 

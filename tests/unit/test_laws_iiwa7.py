@@ -55,7 +55,7 @@ SPECS: dict[str, str] = {  # law -> what the test checks
     "feedforward_pd": "track", "feedforward_variable_pd": "track", "computed_torque": "track",
     "computed_torque_pid": "track", "passivity": "track", "adaptive": "track_adaptive", "robust": "track",
     "cartesian_pd": "position", "cartesian_pd_variant": "position_slow", "cartesian_fl": "position",
-    "pose_pd": "pose_tj", "pose_fl": "pose",
+    "pose_pd": "pose_tj", "pose_fl": "pose", "pose_clik": "pose",
     "kinematic_joint": "track", "kinematic_cartesian": "planar", "kinematic_obstacle_avoidance": "planar",
     "kinematic_task_priority": "planar", "kinematic_sns": "planar_own_path",
 }
@@ -181,3 +181,56 @@ def test_startup_gains_derive_when_none_are_given_and_refuse_unstable_ones(iiwa:
     planar = RobotModel.from_robot("planar_2r")
     g2, _msg = G.startup_gains("pd_gravity", planar, np.array([0.3, 0.2]), DT)
     assert len(g2.kp) == 2
+
+
+CLIK_DURATION = 1.0  # [s]
+# quaternion CLIK: the error angle decays at K/2 = 10 1/s (tan(ϑ/4) law, tests/unit/test_ik_spatial.py), so
+# ~e^{-10} x 0.1 rad = 5e-6 rad are left at 1 s (the position part, at K = 20 1/s, is ~1e-10)
+CLIK_1S = 2e-5
+
+
+def _run_pose_clik(iiwa: RobotModel, **changes: object) -> tuple[np.ndarray, float, list[float]]:
+    """pose_clik on the velocity-commanded iiwa7 for 1 s towards FK(Q0 + 0.3 Δ): (q, max |q̇ cmd|, pose errors
+    every 10 ms)."""
+    gains = dataclasses.replace(G.derive_gains("pose_clik", iiwa, Q0, DT), **changes)
+    law = make_law("pose_clik", iiwa, gains)
+    T_goal = iiwa.fk(Q0 + KIN_SCALE * DELTA)
+    ref = Reference.hold(Q0)
+    ref.x, ref.rot = T_goal[:3, 3].copy(), T_goal[:3, :3].copy()
+    umax, errs = 0.0, []
+    with Simulation(load_robot_spec("iiwa7").urdf_path, dt=DT, command_mode="velocity",
+                    initial_position=tuple(Q0)) as sim:
+        for k in range(round(CLIK_DURATION / DT)):
+            u = law.step(k * DT, sim.q, sim.qd, ref)
+            umax = max(umax, float(np.max(np.abs(u))))
+            sim.step(u)
+            if k % 10 == 9:  # every 10 ms
+                errs.append(float(np.linalg.norm(ori.pose_error(T_goal, iiwa.fk(sim.q)))))
+        return sim.q.copy(), umax, errs
+
+
+def test_pose_clik_posture_objective_moves_the_arm_towards_the_posture_at_the_same_pose(iiwa: RobotModel) -> None:
+    posture = Q0 + np.array([0.6, 0.0, -0.6, 0.0, 0.4, 0.0, 0.0])
+    q_none, _u, e_none = _run_pose_clik(iiwa)
+    q_post, _u, e_post = _run_pose_clik(iiwa, null_space="posture", posture=tuple(posture))
+    assert e_none[-1] < CLIK_1S and e_post[-1] < CLIK_1S  # the pose task is reached either way
+    assert np.linalg.norm(q_post - posture) < np.linalg.norm(q_none - posture) - 0.1  # self-motion used
+    q_rng, _u, e_rng = _run_pose_clik(iiwa, null_space="joint_range")
+    H = [_range_objective(iiwa, q) for q in (q_none, q_rng)]
+    assert e_rng[-1] < CLIK_1S and H[1] < H[0]
+
+
+def _range_objective(model: RobotModel, q: np.ndarray) -> float:
+    from rc2_control.redundancy import joint_range_objective
+
+    return joint_range_objective(q, model.lower_limit, model.upper_limit)[0]
+
+
+def test_pose_clik_sns_respects_the_velocity_bound_and_still_reaches_the_pose(iiwa: RobotModel) -> None:
+    VMAX = 0.2  # [rad/s]: the unbounded law asks up to ~1 rad/s at the start (measured below)
+    _q, u_free, _e = _run_pose_clik(iiwa)
+    _q_sns, u_sns, e = _run_pose_clik(iiwa, resolution="sns", velocity_limit=(VMAX,))
+    assert u_free > 2 * VMAX  # the bound is active
+    assert u_sns <= VMAX + 1e-9
+    assert e[-1] < 1e-4  # slower (scaled) but it gets there within the 1 s [m + rad]
+    assert e[10] > 1.5 * _e[10]  # at 0.1 s it is behind the unbounded law: the task was scaled
