@@ -108,3 +108,32 @@ def test_iiwa7_collision_on_link_5_detected_isolated_identified(run_scenario, mo
         assert np.linalg.norm(F_hat - F) < IDENTIFY * np.linalg.norm(F)
         checked += 1
     assert checked > 20
+
+
+def _pose_errors(model: RobotModel, js, T_d: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
+    return np.array([np.linalg.norm(ori.pose_error(T_d, model.fk(q))) for q in js.position])
+
+
+def test_iiwa7_null_space_posture_holds_the_pose_and_approaches_the_posture(run_scenario, model) -> None:  # type: ignore[no-untyped-def]
+    js = _run(run_scenario, "iiwa7_null_space_posture").bag.joint_states()
+    posture = np.array([0.7, 0.6, -0.8, -1.2, 0.7, 0.8, 0.1])
+    err = _pose_errors(model, js, model.fk(Q0))
+    # forward Euler of the self-motion (|q̇_0| <= ~2 rad/s) leaves O(dt |q̇_0|²)/K ~ 1e-4 of pose error
+    POSE_HOLD = 2e-4  # [m + rad]
+    assert err.max() < POSE_HOLD
+    dist = np.linalg.norm(js.position - posture, axis=1)
+    assert np.all(np.diff(dist) <= 1e-9)  # the posture distance never grows
+    assert dist[-1] < dist[0] - 0.2  # and the self-motion did move the arm
+
+
+def test_iiwa7_sns_bounds_the_joint_velocities_and_reaches_the_pose(run_scenario, model) -> None:  # type: ignore[no-untyped-def]
+    res = _run(run_scenario, "iiwa7_sns")
+    VMAX = 0.2  # the scenario's velocity_limit [rad/s]
+    cmds = np.array([list(m.velocity) for _ns, m in res.bag.messages("/joint_commands")])
+    assert np.abs(cmds).max() <= VMAX + 1e-9
+    assert np.abs(cmds).max() > 0.99 * VMAX  # the bound is active
+    js = res.bag.joint_states()
+    T_d = model.fk(Q0)
+    T_d[:3, 3] = [0.62, 0.06, 0.55]
+    err = _pose_errors(model, js, T_d)
+    assert err[-1] < 1e-4  # reached (later than the unbounded law would) [m + rad]
