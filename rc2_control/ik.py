@@ -22,6 +22,9 @@ orientation error of :mod:`rc2_control.orientation`:
 * quaternion: ω = ω_d + K_O e_O (003 (3.96));
 * Euler angles: q̇ = J_A^# (ẋ_d + K e) with the analytical Jacobian (003 (3.70)).
 
+:class:`SphericalWristIK` is the decoupled (position, then orientation) closed-form solution of a
+7-DOF arm with spherical shoulder and wrist (iiwa7), joint 3 being the redundancy parameter.
+
 References:
     003 ch. 2 (2.27)-(2.28), ch. 3 §3.7 (CLIK, (3.70), (3.83)-(3.97)); 002 eqs. (9), (11).
 """
