@@ -21,6 +21,7 @@ References:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -31,7 +32,7 @@ from rc2_control.ik import LevenbergMarquardtIK, PoseModel
 from rc2_planning.cartesian import CartesianSamples
 from rc2_planning.timing import ArrayLike, FloatArray, Quintic, SampledTrajectory, TimingLaw
 
-__all__ = ["MultiDofPoint", "SE3Line", "joint_trajectory_from_se3"]
+__all__ = ["MultiDofPoint", "SE3Line", "SE3Segments", "joint_trajectory_from_se3"]
 
 
 @dataclass(frozen=True)
@@ -127,11 +128,78 @@ class SE3Line:
                               smp.twist[k].copy(), smp.accel[k].copy()) for k in range(smp.t.size)]
 
 
+class SE3Segments:
+    """Rest-to-rest straight SE(3) segments through a list of poses, one quintic timing per segment.
+
+    The pick-and-place pattern (approach, descend, grasp, lift, transfer, descend): segment k goes from
+    ``poses[k]`` to ``poses[k + 1]`` in ``durations[k]`` seconds, starting when segment k − 1 ends
+    (velocity and acceleration are zero at every via pose). It has the interface of
+    :class:`SE3Line` (``t_start``, ``t_end``, ``pose``, ``evaluate``, ``sample``, ``multidof_points``),
+    so :func:`joint_trajectory_from_se3` takes it too.
+
+    Raises:
+        ValueError: fewer than two poses, or not one positive duration per segment.
+    """
+
+    def __init__(self, poses: list[FloatArray], durations: list[float], t_start: float = 0.0) -> None:
+        if len(poses) < 2 or len(durations) != len(poses) - 1:
+            raise ValueError(f"need >= 2 poses and one duration per segment, got {len(poses)} poses and "
+                             f"{len(durations)} durations")
+        self.segments: list[SE3Line] = []
+        t = float(t_start)
+        for k, d in enumerate(durations):
+            if not (math.isfinite(d) and d > 0):
+                raise ValueError(f"segment {k}: duration must be > 0, got {d}")
+            self.segments.append(SE3Line(poses[k], poses[k + 1], Quintic(0.0, 1.0, d, t_start=t)))
+            t += d
+
+    @property
+    def t_start(self) -> float:
+        return self.segments[0].t_start
+
+    @property
+    def t_end(self) -> float:
+        return self.segments[-1].t_end
+
+    def _segment(self, t: float) -> SE3Line:
+        for seg in self.segments:
+            if t < seg.t_end:
+                return seg
+        return self.segments[-1]
+
+    def pose(self, t: float) -> FloatArray:
+        """T(t) (4x4)."""
+        return self._segment(t).pose(t)
+
+    def evaluate(self, t: ArrayLike) -> CartesianSamples:
+        """Samples at times t (N,) [s], each from the segment running at that time."""
+        ts = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        parts = [self._segment(float(tk)).evaluate([tk]) for tk in ts]
+        return CartesianSamples(ts, np.vstack([p.position for p in parts]), np.vstack([p.quaternion for p in parts]),
+                                np.vstack([p.twist for p in parts]), np.vstack([p.accel for p in parts]))
+
+    def sample(self, dt: float) -> CartesianSamples:
+        """Samples every ``dt`` seconds from t_start, the last one at t_end exactly."""
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be > 0, got {dt}")
+        n = math.floor((self.t_end - self.t_start) / dt + 1e-9)
+        ts: FloatArray = self.t_start + dt * np.arange(n + 1, dtype=np.float64)
+        if self.t_end - ts[-1] > 1e-12:
+            ts = np.append(ts, self.t_end)
+        return self.evaluate(ts)
+
+    def multidof_points(self, dt: float) -> list[MultiDofPoint]:
+        """The samples as MultiDOFJointTrajectory points, ``time_from_start`` from ``t_start``."""
+        smp = self.sample(dt)
+        return [MultiDofPoint(float(smp.t[k] - self.t_start), smp.position[k].copy(), smp.quaternion[k].copy(),
+                              smp.twist[k].copy(), smp.accel[k].copy()) for k in range(smp.t.size)]
+
+
 class _JointModel(PoseModel, Protocol):
     def jacobian_dot_qd(self, q: FloatArray, qd: FloatArray, frame: str | None = None) -> FloatArray: ...
 
 
-def joint_trajectory_from_se3(model: _JointModel, line: SE3Line, q_init: ArrayLike, dt: float,
+def joint_trajectory_from_se3(model: _JointModel, line: SE3Line | SE3Segments, q_init: ArrayLike, dt: float,
                               tol: float = 1e-9) -> SampledTrajectory:
     """Joint samples along an SE(3) line: IK (warm-started, limits enforced), q̇ = J^# V, q̈ = J^# (A − J̇ q̇).
 

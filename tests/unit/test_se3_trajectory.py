@@ -82,3 +82,39 @@ def test_joint_trajectory_follows_the_line_on_iiwa7() -> None:
         assert np.allclose(model.jacobian(traj.q[k]) @ traj.qd[k], smp.twist[k], atol=1e-9)
         assert np.all(traj.q[k] >= model.lower_limit) and np.all(traj.q[k] <= model.upper_limit)
     assert np.max(np.abs(np.diff(traj.q, axis=0))) < 0.1  # warm start: no branch jumps between samples
+
+
+def test_scara_pick_and_place_segments_are_followed_in_joint_space() -> None:
+    """SCARA pick and place: above the pick point, down, up, across (turning the tool 90°), down.
+
+    Every pose keeps the tool's z axis vertical (what a SCARA can do); the joint samples from the
+    joint-limited IK reproduce each straight segment (position and yaw) and rest at every via pose.
+    """
+    from rc2_planning.se3 import SE3Segments
+
+    scara = RobotModel.from_robot("scara")
+    q0 = np.array([0.4, 0.8, 0.25, 0.0])  # d3 = 0.25 m of a 0.4 m stroke: room to go 0.15 m down
+    T_start = scara.fk(q0)
+    R0 = T_start[:3, :3]
+    Rz90 = ori.rot_z3(math.pi / 2)
+
+    def at(p: list[float], R: np.ndarray = R0) -> np.ndarray:
+        return ori.transform(R, p)
+
+    pick, place = T_start[:3, 3] + [0.1, -0.2, 0.0], T_start[:3, 3] + [-0.3, 0.3, 0.0]
+    down = [0.0, 0.0, -0.15]
+    poses = [T_start, at(list(pick)), at(list(pick + down)), at(list(pick)), at(list(place), Rz90 @ R0),
+             at(list(place + down), Rz90 @ R0)]
+    path = SE3Segments(poses, [1.0, 0.5, 0.5, 1.5, 0.5])
+    assert math.isclose(path.t_end, 4.0)
+    traj = joint_trajectory_from_se3(scara, path, q0, 0.05)
+    smp = path.sample(0.05)
+    for k in range(traj.t.size):
+        T = scara.fk(traj.q[k])
+        assert np.allclose(T[:3, 3], smp.position[k], atol=1e-9)
+        assert ori.axis_angle(ori.matrix_from_quaternion(smp.quaternion[k]) @ T[:3, :3].T)[1] < 1e-9
+        assert np.all(traj.q[k] >= scara.lower_limit) and np.all(traj.q[k] <= scara.upper_limit)
+    for t_via in (1.0, 1.5, 2.0, 3.5):  # rest at every via pose
+        k = int(np.argmin(np.abs(traj.t - t_via)))
+        assert np.abs(traj.qd[k]).max() < 1e-9
+    assert np.allclose(scara.fk(traj.q[-1]), poses[-1], atol=1e-9)
