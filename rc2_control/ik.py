@@ -146,26 +146,34 @@ class LevenbergMarquardtIK:
         """A configuration drawn uniformly inside the (restart) box."""
         return np.asarray(self.rng.uniform(self._draw_lo, self._draw_hi), dtype=float)
 
+    def _fk_jacobian(self, q: Array) -> tuple[Array, Array]:
+        both = getattr(self.model, "fk_jacobian", None)  # one kinematics pass when the model offers it
+        if both is not None:
+            T, J = both(q, self.frame)
+            return np.asarray(T, dtype=float), np.asarray(J, dtype=float)
+        return self.model.fk(q, self.frame), self.model.jacobian(q, self.frame)
+
     def _run(self, T_d: Array, q: Array) -> tuple[Array, float, int]:
         """One LM start from q (already inside the box): (q, |e|, iterations)."""
         W = self.W
-        e = ik_error(T_d, self.model.fk(q, self.frame))
+        T, J = self._fk_jacobian(q)
+        e = ik_error(T_d, T)
         E = 0.5 * float(e @ (W * e))
         mu = self.mu0
         stall = 0
         for it in range(1, self.max_iter + 1):
             if math.sqrt(float(e @ e)) < self.tol:
                 return q, math.sqrt(float(e @ e)), it - 1
-            J = self.model.jacobian(q, self.frame)
             JtW = J.T * W
             lam = mu * (E + self.lambda0)
             dq = np.linalg.solve(JtW @ J + lam * self._eye, JtW @ e)
             q_new = np.clip(q + dq, self.lo, self.hi)
-            e_new = ik_error(T_d, self.model.fk(q_new, self.frame))
+            T_new, J_new = self._fk_jacobian(q_new)  # J at the trial point is reused when it is accepted
+            e_new = ik_error(T_d, T_new)
             E_new = 0.5 * float(e_new @ (W * e_new))
             if E_new < E:
                 stall = stall + 1 if E - E_new < 1e-6 * E and E > 1e-12 else 0
-                q, e, E = q_new, e_new, E_new
+                q, e, E, J = q_new, e_new, E_new, J_new
                 mu = max(mu * 0.5, 1e-9)
             else:
                 mu *= 4.0

@@ -379,6 +379,17 @@ class RobotModel:
         J = pin.computeFrameJacobian(self._model, self._data, self._config(q), fid, pin.LOCAL_WORLD_ALIGNED)
         return _mat(J, 6, self.nv)
 
+    def fk_jacobian(self, q: ArrayLike, frame: str | None = None) -> tuple[FloatArray, FloatArray]:
+        """(:meth:`fk`, :meth:`jacobian`) of a frame from one forward-kinematics pass (for iterative IK).
+
+        Returns:
+            ((4, 4) T_world_frame, (6, n) J), as the two methods.
+        """
+        fid = self.frame_id(frame)
+        J = pin.computeFrameJacobian(self._model, self._data, self._config(q), fid, pin.LOCAL_WORLD_ALIGNED)
+        T: FloatArray = self._data.oMf[fid].homogeneous  # placed by computeFrameJacobian; a fresh 4x4
+        return T, _mat(J, 6, self.nv)
+
     def jacobian_dot_qd(self, q: ArrayLike, qd: ArrayLike, frame: str | None = None) -> FloatArray:
         """The velocity-product term Jdot(q, qd) qd of a frame, as :meth:`jacobian` (world axes).
 

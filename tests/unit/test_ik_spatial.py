@@ -167,3 +167,14 @@ def test_decoupled_solution_refuses_arms_it_does_not_fit(iiwa: RobotModel) -> No
     frames = [f"lbr_iiwa_link_{k}" for k in (1, 2, 3, 4, 5, 5, 7)]
     with pytest.raises(ValueError, match="not S-R-S"):
         SphericalWristIK(iiwa, frames)
+
+
+def test_fk_jacobian_is_fk_and_jacobian_from_one_pass_and_not_aliased(iiwa: RobotModel) -> None:
+    qa, qb = Q0, Q1
+    Ta, Ja = iiwa.fk_jacobian(qa)
+    Ta_copy, Ja_copy = Ta.copy(), Ja.copy()
+    Tb, Jb = iiwa.fk_jacobian(qb, "lbr_iiwa_link_4")
+    assert np.array_equal(Ta, Ta_copy) and np.array_equal(Ja, Ja_copy)  # a later call does not overwrite
+    assert np.array_equal(Ta, iiwa.fk(qa)) and np.array_equal(Ja, iiwa.jacobian(qa))
+    assert np.array_equal(Tb, iiwa.fk(qb, "lbr_iiwa_link_4"))
+    assert np.array_equal(Jb, iiwa.jacobian(qb, "lbr_iiwa_link_4"))
