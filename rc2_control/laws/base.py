@@ -45,22 +45,16 @@ class Reference:
         xdd: desired end-effector linear acceleration, shape (3,) [m/s^2].
         residual: latest collision residual r (estimate of the external joint torque), shape (n,),
             used by reaction laws; zeros when none is known.
-<<<<<<< HEAD
         wrench: optional latest force/torque sensor reading, shape (6,) [fx, fy, fz, mx, my, mz]
             [N, N m] in the sensor frame: the wrench the environment exerts on the robot (``None`` =
             no measurement), used by the interaction laws (rc2_control.laws.interaction).
-    """
-
-    __slots__ = ("q", "qd", "qdd", "residual", "tau_ff", "wrench", "x", "xd", "xdd")
-=======
         rot: optional desired end-effector orientation, rotation matrix (3, 3) in the world frame
             (the 6-D pose laws; ``None`` = hold the orientation of the first state).
         w: desired end-effector angular velocity, shape (3,) [rad/s], world frame.
         wd: desired end-effector angular acceleration, shape (3,) [rad/s^2], world frame.
     """
 
-    __slots__ = ("q", "qd", "qdd", "residual", "rot", "tau_ff", "w", "wd", "x", "xd", "xdd")
->>>>>>> spatial
+    __slots__ = ("q", "qd", "qdd", "residual", "rot", "tau_ff", "w", "wd", "wrench", "x", "xd", "xdd")
 
     def __init__(self, n: int) -> None:
         self.q: Vec = np.zeros(n)
@@ -71,13 +65,10 @@ class Reference:
         self.xd: Vec = np.zeros(3)
         self.xdd: Vec = np.zeros(3)
         self.residual: Vec = np.zeros(n)
-<<<<<<< HEAD
         self.wrench: Vec | None = None
-=======
         self.rot: Vec | None = None
         self.w: Vec = np.zeros(3)
         self.wd: Vec = np.zeros(3)
->>>>>>> spatial
 
     @classmethod
     def hold(cls, q: Sequence[float] | Vec) -> Reference:
@@ -106,13 +97,10 @@ class Reference:
             ok = ok and bool(np.isfinite(self.tau_ff).all())
         if self.x is not None:
             ok = ok and bool(np.isfinite(self.x).all() and np.isfinite(self.xd).all() and np.isfinite(self.xdd).all())
-<<<<<<< HEAD
         if self.wrench is not None:
             ok = ok and bool(np.isfinite(self.wrench).all())
-=======
         if self.rot is not None:
             ok = ok and bool(np.isfinite(self.rot).all() and np.isfinite(self.w).all() and np.isfinite(self.wd).all())
->>>>>>> spatial
         return ok
 
 
