@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import qpsolvers
@@ -42,7 +43,7 @@ DEFAULT_SLACK_WEIGHT = 1e4
 DEFAULT_DAMPING = 1e-3
 #: Tolerances per solver: the null-space direction of a redundant J is weighted only by μ², so the iterative
 #: solvers (OSQP's ADMM, ProxQP) need tight stopping tolerances to find the same q̈ as the active-set quadprog.
-SOLVER_OPTIONS: dict[str, dict[str, float | int | bool]] = {
+SOLVER_OPTIONS: dict[str, dict[str, Any]] = {
     "osqp": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 200000, "polishing": True},
     "proxqp": {"eps_abs": 1e-10, "eps_rel": 0.0},
     "quadprog": {},
