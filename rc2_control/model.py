@@ -490,6 +490,32 @@ class RobotModel:
         model.gravity = pin.Motion(g, np.zeros(3))
         return self._derived(model)
 
+    def with_body_inertia(self, body: int, mass: float, com: Sequence[float],
+                          inertia: Sequence[Sequence[float]] | FloatArray) -> RobotModel:
+        """A new model whose body ``body`` (moved by joint ``body``, 0-based) has other inertial data.
+
+        Args:
+            body: body index, 0 <= body < n_bodies.
+            mass: mass [kg], >= 0.
+            com: (3,) CoM in that joint's frame [m].
+            inertia: (3, 3) inertia about the CoM in that joint's frame axes [kg m^2].
+
+        Raises:
+            ValueError: bad index, negative mass, bad shapes.
+        """
+        nb = self._model.njoints - 1
+        if not 0 <= body < nb:
+            raise ValueError(f"body must be in [0, {nb}), got {body}")
+        if not np.isfinite(mass) or mass < 0:
+            raise ValueError(f"mass must be finite and >= 0, got {mass}")
+        c = self._vec(com, "com", 3)
+        Ic = np.asarray(inertia, dtype=float)
+        if Ic.shape != (3, 3) or not np.all(np.isfinite(Ic)):
+            raise ValueError(f"inertia must be a finite 3x3 matrix, got shape {Ic.shape}")
+        model = self._model.copy()
+        model.inertias[body + 1] = pin.Inertia(float(mass), c, 0.5 * (Ic + Ic.T))
+        return self._derived(model)
+
     @property
     def gravity_vector(self) -> FloatArray:
         """(3,) the model's gravity acceleration in the world frame [m/s^2]."""
