@@ -249,7 +249,7 @@ class BaseParameters:
         dependent: indices of the other standard parameters: each enters the model only through the
             combinations K (or not at all: a zero column of K).
         combination: (p_b, p − p_b) matrix K with π_b = π[independent] + K π[dependent].
-        names: readable names of the base parameters ("m1cx + 1.0 m2 ..." style), (p_b,).
+        names: readable names of the base parameters, e.g. ``m2+1*Iyy1`` (p_b,).
     """
 
     independent: tuple[int, ...]
@@ -318,7 +318,7 @@ def base_parameters(model: RobotModel, samples: int = 60, seed: int = 0, rtol: f
     names_std = standard_parameter_names(model)
     names = []
     for r_i, i in enumerate(indep):
-        terms = [names_std[i]] + [f"{K[r_i, k]:+.4g} {names_std[d]}" for k, d in enumerate(dep) if K[r_i, k] != 0.0]
-        names.append(" ".join(terms))
+        terms = [names_std[i]] + [f"{K[r_i, k]:+.4g}*{names_std[d]}" for k, d in enumerate(dep) if K[r_i, k] != 0.0]
+        names.append("".join(terms))
     order = np.argsort(indep)  # present the base parameters in the order of the standard ones
     return BaseParameters(tuple(indep[k] for k in order), dep, K[order], tuple(names[k] for k in order))
