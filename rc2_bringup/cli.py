@@ -21,6 +21,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("rc2_bringup.bench", "benchmarks: sim | lockstep | control | collision"),
     "demo": ("rc2_bringup.demo", "run the main demo and leave a bag and PNG plots"),
     "scenarios": ("rc2_bringup.scenario", "list the scenarios in config/scenarios"),
+    "course": ("rc2_bringup.course_cli", "the course atlas: items -> code, test, scenario (rc2 course QUERY)"),
     "identify": ("rc2_bringup.identify_cli", "identify the base dynamic parameters from a bag (002 §6)"),
 }
 
