@@ -71,8 +71,9 @@ class ParallelogramArm:
 
     def jacobian(self, q: Array) -> Array:
         """∂p_e/∂(ϑ1′, ϑ1″) (2, 2)."""
-        d = lambda t: np.array([-np.sin(t), np.cos(t)])  # noqa: E731
-        return np.column_stack([(self.a1 - self.a3) * d(float(q[0])), self.a2 * d(float(q[1]))])
+        t1, t2 = float(q[0]), float(q[1])
+        d1, d2 = np.array([-np.sin(t1), np.cos(t1)]), np.array([-np.sin(t2), np.cos(t2)])
+        return np.column_stack([(self.a1 - self.a3) * d1, self.a2 * d2])
 
     def closure(self, q_act: Array, q_passive: Array) -> Array:
         """h = C via branch ′ − C via branch ″ (2,) [m]: zero on a closed chain.
