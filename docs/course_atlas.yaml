@@ -244,15 +244,51 @@ entries:
   code: rc2_control.laws.regulation.PdGravity
   test: tests/unit/test_laws.py::test_pd_gravity_lyapunov_function_is_non_increasing
   scenario: config/scenarios/planar_2r_actuator_fault.yaml
+- item: 002 eq. (94)
+  title: Trial-to-trial error prediction e_{k+1} = (β − α W) e_k of the learning update
+  code: rc2_control.laws.learning.predict_next_error
+  test: tests/unit/test_learning_laws.py::test_repetitive_learning_error_shrinks_trial_by_trial_as_predicted
+- item: 002 eqs. (94)-(99)
+  title: Repetitive learning control, 002 eqs. (94)-(99) (see module docstring).
+  code: rc2_control.laws.learning.RepetitiveLearning
+  test: tests/unit/test_learning_laws.py::test_repetitive_learning_error_shrinks_trial_by_trial_as_predicted
+- item: 002 eq. (95)
+  title: Contraction condition ‖β − α W‖ < 1 of repetitive learning, checked before the first trial
+  code: rc2_control.laws.learning.contraction_factor
+  test: tests/unit/test_learning_laws.py::test_learning_filter_and_contraction_closed_forms
+- item: 002 eq. (98)
+  title: 'W_i(jω) of 002 eq. (98) per joint: (n, len(ω)) complex.'
+  code: rc2_control.laws.learning.learning_filter
+  test: tests/unit/test_learning_laws.py::test_learning_filter_and_contraction_closed_forms
 - item: 002 eqs. (100)-(105)
   title: Robust control against the perturbation δ of feedback linearisation
   code: rc2_control.laws.robust
   test: tests/unit/test_laws.py::test_robust_law_beats_computed_torque_with_20_percent_mass_error
+- item: 002 eqs. (100)-(107)
+  title: Approximate feedback linearisation with a Gaussian-process correction (scikit-learn)
+  code: rc2_control.laws.learned.GpFeedbackLinearisation
+  test: tests/unit/test_gp_feedback_linearisation.py::test_gp_correction_reduces_the_tracking_error_under_a_20_percent_mass_error
+- item: 002 eq. (105)
+  title: Perturbation δ of approximate feedback linearisation from the two models
+  code: rc2_control.laws.learned.perturbation_model
+  test: tests/unit/test_gp_feedback_linearisation.py::test_gp_correction_reduces_the_tracking_error_under_a_20_percent_mass_error
+- item: 002 eq. (106)
+  title: τ = M̂ (u + ε) + n̂, ε = −μ_GP(q, q̇, u) once :meth:`fit` has been called (ε = 0 before), 002 eq. (1
+  code: rc2_control.laws.learned.GpFeedbackLinearisation
+  test: tests/unit/test_gp_feedback_linearisation.py::test_gp_correction_reduces_the_tracking_error_under_a_20_percent_mass_error
 - item: 002 eqs. (110)-(111)
   title: Slotine-Li adaptive tracking law (payload or all parameters)
   code: rc2_control.laws.adaptive.Adaptive
   test: tests/unit/test_laws.py::test_adaptive_estimates_an_unknown_tip_payload
   scenario: config/scenarios/planar_2r_adaptive_payload.yaml
+- item: 002 eq. (115)
+  title: Gravity coefficients g(q) = G(q) a_g (independent columns of Y(q, 0, 0))
+  code: rc2_control.laws.adaptive_gravity.gravity_basis
+  test: tests/unit/test_learning_laws.py::test_adaptive_gravity_regulation_recovers_g_at_the_goal_not_a_g
+- item: 002 eqs. (116)-(117)
+  title: u = G(q) â_g + K_P e − K_D q̇, â̇_g = γ Gᵀ (2e / (1 + 2‖e‖²) − β q̇), 002 eqs. (116)-(117).
+  code: rc2_control.laws.adaptive_gravity.AdaptiveGravity
+  test: tests/unit/test_learning_laws.py::test_adaptive_gravity_regulation_recovers_g_at_the_goal_not_a_g
 - item: 002 eq. (118)
   title: u = Jᵀ(q) Kp (p_d - p) - Kd qd + ĝ(q), 002 eq. (118) (Th. 5).
   code: rc2_control.laws.cartesian.CartesianPd
@@ -405,6 +441,10 @@ entries:
   code: rc2_control.redundancy.sns_acceleration
   test: tests/unit/test_redundancy.py::test_sns_acceleration_level
 - item: 002 §3
+  title: Does ``query`` select ``entry``? "002 eq. (N)" selects every 002 entry citing N (ranges included);
+  code: rc2_bringup.course_cli.matches
+  test: tests/unit/test_course_atlas.py::test_queries_by_equation_section_and_word
+- item: 002 §3
   title: 'min ½ ‖τ‖² subject to J q̈ = ẍ_c: τ = (J M⁻¹)^# (ẍ_c − J̇ q̇ + J M⁻¹ n), 002 §3.'
   code: rc2_control.laws.torque_redundancy.TorqueMinNorm
   test: tests/unit/test_torque_redundancy.py::test_plain_torque_norm_builds_up_torque_where_inverse_inertia_weighted_does_not
@@ -444,6 +484,10 @@ entries:
   title: 'QP with slack variables against SNS (benchmark: task error, violation, time per solve)'
   code: rc2_bringup.benchmarks.qp.main
   test: tests/unit/test_qp_redundancy.py::test_qp_never_has_a_larger_task_cost_than_sns
+- item: 002 §5.3.2
+  title: Standard body inertia matrices (parallelepiped, hollow cylinder)
+  code: rc2_control.dynamics_extras.box_inertia
+  test: tests/unit/test_dynamics_extras.py::test_box_inertia_eq_33_against_numerical_integration
 - item: 002 §5.5.1
   title: Kinetic energy by the moving-frames algorithm (standard DH, frame i at the end of link i).
   code: rc2_control.dynamics_extras.moving_frames_kinetic_energy
@@ -488,6 +532,14 @@ entries:
   title: The base parameters of a robot's regressor by QR with column pivoting (numerical, exact rank).
   code: rc2_control.dynamics_extras.base_parameters
   test: tests/unit/test_dynamics_extras.py::test_base_parameters_of_the_2r_arm_against_the_manual
+- item: 002 §14.2.1
+  title: Persistent-excitation ratio λmin/λmax of the windowed ⟨Gᵀ G⟩
+  code: rc2_control.laws.adaptive_gravity.AdaptiveGravity.pe_ratio
+  test: tests/unit/test_learning_laws.py::test_reduced_state_adaptive_tracking_learns_gravity_with_persistent_excitation
+- item: 002 §14.3.3
+  title: Reduced-state adaptive tracking (a_m known, a_g adapted), 002 §14.3.3 (module docstring).
+  code: rc2_control.laws.adaptive_gravity.AdaptiveGravityTracking
+  test: tests/unit/test_learning_laws.py::test_reduced_state_adaptive_tracking_learns_gravity_with_persistent_excitation
 - item: 002 §20.3.3
   title: Per-joint threshold detection with minimum duration, hysteresis or latching, and isolation.
   code: rc2_control.collision.CollisionDetector
@@ -552,6 +604,22 @@ entries:
   title: Minimum time of a rest-to-rest motion of length ``distance`` under ``|qd| <= vmax, |qdd| <= amax``.
   code: rc2_planning.timing.trapezoidal_min_time
   test: tests/unit/test_timing.py::test_min_time_formulas
+- item: 003 §2
+  title: 'Closed chains: actuated-joint Jacobian J_a − J_p H_p⁻¹ H_a'
+  code: rc2_control.kinematics_extras.closed_chain_jacobian
+  test: tests/unit/test_kinematics_extras.py::test_parallelogram_jacobian_closed_form_fd_and_implicit_function
+- item: 003 §2
+  title: 'Closed chains: passive joints by Newton on the closure constraints'
+  code: rc2_control.kinematics_extras.solve_closure
+  test: tests/unit/test_kinematics_extras.py::test_parallelogram_closure_and_forward_kinematics
+- item: 003 (S2.1)
+  title: 'Parallelogram arm: closure (ϑ2′ + ϑ3′ = π), forward kinematics, Jacobian'
+  code: rc2_control.kinematics_extras.ParallelogramArm
+  test: tests/unit/test_kinematics_extras.py::test_parallelogram_closure_and_forward_kinematics
+- item: 003 §3
+  title: Error bound of CLIK with the Jacobian transpose, λmax ẋ_max / (λmin² σ²)
+  code: rc2_control.kinematics_extras.clik_transpose_error_bound
+  test: tests/unit/test_kinematics_extras.py::test_clik_transpose_error_stays_within_the_bound
 - item: 003 Problem 3.22
   title: Track x_d(t) with CLIK, forward-Euler integration on the grid ``times``.
   code: rc2_control.kinematics.clik_track
