@@ -106,6 +106,11 @@ entries:
   title: 'The task constraint on the torque: A τ = b with A = J M⁻¹, b = ẍ + J M⁻¹ n.'
   code: rc2_control.torque_redundancy.torque_constraint
   test: tests/unit/test_torque_redundancy.py::test_torque_optimal_satisfies_kkt_and_matches_independent_least_squares
+- item: 002 eqs. (21)-(25)
+  title: Torque-level LQ redundancy law on planar_3r through the nodes (a circle)
+  code: rc2_control.laws.torque_redundancy.TorqueLq
+  test: tests/integration/test_torque_redundancy_scenario.py::test_torque_lq_tracks_the_circle_with_bounded_self_motion
+  scenario: config/scenarios/planar_3r_torque_redundancy.yaml
 - item: 002 eqs. (26)-(27)
   title: Acceleration-level redundancy resolution by the slack QP of 002 eqs. (26)-(27) (module docstring).
   code: rc2_control.qp_redundancy.qp_acceleration
