@@ -21,7 +21,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
 from rc2_control.kinematics import DHTable
@@ -192,6 +191,8 @@ def balancing_com_offsets(lengths: Sequence[float], masses: Sequence[float]) -> 
 
 def _orthonormal_complement(qd: Array) -> Array:
     """Columns: an orthonormal basis of the vectors orthogonal to q̇ (n, n−1); any basis when q̇ = 0."""
+    import scipy.linalg  # here, not at module level: importing the laws (every controller start) stays fast
+
     n = qd.shape[0]
     if float(np.linalg.norm(qd)) < 1e-12:
         return np.eye(n)[:, 1:]
@@ -299,6 +300,8 @@ def base_parameters(model: RobotModel, samples: int = 60, seed: int = 0, rtol: f
     References:
         002 §6.1 (minimal parametrisation), eqs. (52)-(53).
     """
+    import scipy.linalg  # here, not at module level: importing the laws (every controller start) stays fast
+
     rng = np.random.default_rng(seed)
     lo = np.maximum(model.lower_limit, -np.pi)
     hi = np.minimum(model.upper_limit, np.pi)
