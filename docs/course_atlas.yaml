@@ -446,6 +446,10 @@ entries:
   code: rc2_control.redundancy.sns_acceleration
   test: tests/unit/test_redundancy.py::test_sns_acceleration_level
 - item: 002 §3
+  title: 'rc2 bench torque_norms: torque envelopes of the three norms and the LQ law over 20 s'
+  code: rc2_bringup.benchmarks.torque_norms.main
+  test: tests/unit/test_torque_redundancy.py::test_plain_torque_norm_builds_up_torque_where_inverse_inertia_weighted_does_not
+- item: 002 §3
   title: Does ``query`` select ``entry``? "002 eq. (N)" selects every 002 entry citing N (ranges included);
   code: rc2_bringup.course_cli.matches
   test: tests/unit/test_course_atlas.py::test_queries_by_equation_section_and_word

@@ -18,7 +18,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "topic": ("rc2_bringup.topic_cli", "topic tools: list | info | echo | pub | hz"),
     "node": ("rc2_bringup.graph_cli", "node tools: list | info"),
     "param": ("rc2_bringup.param_cli", "parameter tools: list | get | dump"),
-    "bench": ("rc2_bringup.bench", "benchmarks: sim | lockstep | control | collision | qp"),
+    "bench": ("rc2_bringup.bench", "benchmarks: sim | lockstep | control | collision | qp | torque_norms"),
     "demo": ("rc2_bringup.demo", "run the main demo and leave a bag and PNG plots"),
     "scenarios": ("rc2_bringup.scenario", "list the scenarios in config/scenarios"),
     "course": ("rc2_bringup.course_cli", "the course atlas: items -> code, test, scenario (rc2 course QUERY)"),
