@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim._pybullet import pb
 from rc2_sim.camera import PinholeCamera, pose_matrix
+from rc2_sim.targets import PlanarTarget, TargetBodies
 from rc2_sim.faults import ActuatorFault
 
 COMMAND_MODES = ("torque", "velocity", "velocity_pd")
@@ -233,6 +234,8 @@ class Simulation:
         initial_position, initial_velocity: initial state (empty: zeros, clipped into the limits).
         safety: gains of the safe behaviours.
         fixed_base: load the URDF with a fixed base.
+        targets: visual targets for the camera (``rc2_sim.targets``), movable with
+            ``target_bodies[i].set_pose``.
 
     Raises:
         ValueError: a bad argument (message says which and why).
@@ -252,6 +255,7 @@ class Simulation:
     initial_velocity: Sequence[float] = ()
     safety: SafetyGains = field(default_factory=SafetyGains)
     fixed_base: bool = True
+    targets: Sequence[PlanarTarget] = ()
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -309,6 +313,7 @@ class Simulation:
             raise ValueError(f"initial_position {self.q0.tolist()} is outside the joint limits "
                              f"[{self.lower_limit.tolist()}, {self.upper_limit.tolist()}]")
         self._obstacle_ids = [self._add_obstacle(o) for o in self.obstacles]
+        self.target_bodies: list[TargetBodies] = [TargetBodies(c, t) for t in self.targets]
         self._zero_n: Vec = np.zeros(self.n)
         self._friction_zero = self.friction.is_zero
         self._no_wrench = WrenchReport("", np.zeros(3), np.zeros(3))
