@@ -47,8 +47,8 @@ from numpy.typing import NDArray
 from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim._pybullet import pb
 from rc2_sim.camera import PinholeCamera, pose_matrix
-from rc2_sim.targets import PlanarTarget, TargetBodies
 from rc2_sim.faults import ActuatorFault
+from rc2_sim.targets import PlanarTarget, TargetBodies
 
 COMMAND_MODES = ("torque", "velocity", "velocity_pd")
 SAFE_BEHAVIOURS = ("hold", "zero_torque", "brake")

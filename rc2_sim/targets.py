@@ -28,7 +28,7 @@ DISC_COLOURS: tuple[tuple[float, float, float, float], ...] = (
     (1.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 1.0), (0.0, 0.0, 1.0, 1.0),
     (1.0, 1.0, 0.0, 1.0), (1.0, 0.0, 1.0, 1.0), (0.0, 1.0, 1.0, 1.0))
 
-DISC_THICKNESS = 1e-3  # [m]
+DISC_THICKNESS = 2e-4  # [m]
 PLATE_THICKNESS = 2e-3  # [m]
 
 
@@ -76,7 +76,7 @@ class PlanarTarget:
         if len(self.plate_size) != 2 or min(self.plate_size) < 0:
             raise ValueError(f"plate size {list(self.plate_size)} must be two numbers >= 0")
         if self.segment:
-            i, j = (self.segment + (-1, -1))[:2]
+            i, j = (*self.segment, -1, -1)[:2]
             if len(self.segment) != 2 or not (0 <= i < len(self.points) and 0 <= j < len(self.points)) or i == j:
                 raise ValueError(f"segment {list(self.segment)} must name two different points of the target")
             if not self.segment_width > 0:

@@ -165,7 +165,7 @@ def project_normalized(p_cam: ArrayLike, focal_length: float = 1.0) -> FloatArra
         raise ValueError(f"points must have 3 coordinates, got shape {np.shape(p_cam)}")
     if np.any(~(p[:, 2] > 0)):
         raise ValueError("points must lie in front of the camera (Z > 0)")
-    xy = focal_length * p[:, :2] / p[:, 2:3]
+    xy: FloatArray = focal_length * p[:, :2] / p[:, 2:3]
     return xy[0] if np.ndim(p_cam) == 1 else xy
 
 
@@ -173,7 +173,7 @@ def transform_points(T: ArrayLike, p: ArrayLike) -> FloatArray:
     """Apply a 4x4 homogeneous transform to points of shape (3,) or (N, 3)."""
     M = np.asarray(T, dtype=float)
     P = np.atleast_2d(np.asarray(p, dtype=float))
-    out = P @ M[:3, :3].T + M[:3, 3]
+    out: FloatArray = P @ M[:3, :3].T + M[:3, 3]
     return out[0] if np.ndim(p) == 1 else out
 
 

@@ -123,7 +123,7 @@ class BlobDetector:
         ok = (hsv[:, :, 1] >= self.min_saturation) & (hsv[:, :, 2] >= self.min_value)
         out = []
         for c in self.colours:
-            d = np.abs(h - int(round(_hue_opencv(c))))
+            d = np.abs(h - round(_hue_opencv(c)))
             d = np.minimum(d, 180 - d)
             out.append(((d <= self.hue_tol) & ok).astype(np.uint8))
         return out

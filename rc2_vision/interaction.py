@@ -232,8 +232,10 @@ def skew(w: ArrayLike) -> FloatArray:
 
 
 def twist_transform(T_a_b: ArrayLike) -> FloatArray:
-    """6x6 matrix mapping a twist [v; omega] of frame b expressed in b to frame a's axes at a's origin
-    when both are rigidly attached: v_a = R (v_b) + p x (R omega_b)... i.e. the adjoint of T_a_b."""
+    """6x6 adjoint of T_a_b: maps a twist [v; omega] expressed in frame b to frame a.
+
+    [v_a; omega_a] = [[R, [p]x R], [0, R]] [v_b; omega_b], with T_a_b = (R, p).
+    """
     T = np.asarray(T_a_b, dtype=float)
     R, p = T[:3, :3], T[:3, 3]
     X = np.zeros((6, 6))

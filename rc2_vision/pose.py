@@ -25,7 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from rc2_vision.camera_model import pose4, project_normalized, rot_z, transform_points
-from rc2_vision.interaction import segment_features, segment_features_jacobian
+from rc2_vision.control import integrate_pose
+from rc2_vision.interaction import points_matrix, segment_features, segment_features_jacobian
 
 FloatArray = NDArray[np.float64]
 
@@ -89,9 +90,37 @@ def pose_from_coplanar_points(object_xy: ArrayLike, image_xy: ArrayLike) -> Floa
 
 
 def rotation_angle(R_a: ArrayLike, R_b: ArrayLike) -> float:
-    """Angle [rad] of the relative rotation R_a^T R_b."""
+    """Angle [rad] of the relative rotation R_a^T R_b (atan2 form: accurate near 0 as well)."""
     M = np.asarray(R_a, dtype=float).T @ np.asarray(R_b, dtype=float)
-    return float(np.arccos(np.clip(0.5 * (np.trace(M) - 1.0), -1.0, 1.0)))
+    w = np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    return float(np.arctan2(0.5 * np.linalg.norm(w), 0.5 * (np.trace(M) - 1.0)))
+
+
+def refine_pose(T_cam_obj: ArrayLike, object_points: ArrayLike, image_xy: ArrayLike,
+                iterations: int = 20, tol: float = 1e-12) -> FloatArray:
+    """Gauss-Newton refinement of T_cam_obj on the reprojection error of normalised points.
+
+    The 6-DOF form of the inverse-image-Jacobian estimator of 003 Problem 10.4: a virtual camera
+    moves with the twist xi = -L^+ (s(T) - s) (L the stacked point interaction matrix, 002
+    eq. (166)), which is a Gauss-Newton step on ||s(T) - s||^2; with unit gain and step it
+    converges quadratically to the reprojection-error minimum.
+
+    Args:
+        T_cam_obj: initial 4x4 estimate.
+        object_points: (n, 3) points in the object frame [m], n >= 3 (4 for a unique answer).
+        image_xy: (n, 2) measured normalised image points.
+    """
+    T = np.asarray(T_cam_obj, dtype=float).copy()
+    Po = np.atleast_2d(np.asarray(object_points, dtype=float))
+    s = np.asarray(image_xy, dtype=float).reshape(-1)
+    for _ in range(iterations):
+        Pc = transform_points(T, Po)
+        e = project_normalized(Pc).reshape(-1) - s
+        xi = -np.linalg.pinv(points_matrix(project_normalized(Pc), Pc[:, 2])) @ e
+        T = np.linalg.inv(integrate_pose(np.eye(4), xi, 1.0)) @ T  # camera moved by xi: T_c'o = T_c'c T_co
+        if float(np.linalg.norm(xi)) < tol:
+            break
+    return T
 
 
 # --- iterative estimation with the inverse image Jacobian (003 Problems 10.4, 10.5) -------------------
@@ -190,3 +219,45 @@ class IterativePoseEstimator:
             self.step(s)
             hist.append(float(np.linalg.norm(self.error(s))))
         return np.array(hist)
+
+
+# --- discs: the image centroid of a projected disc is not the projection of its centre ------------------
+
+def disc_image_centroids(T_cam_obj: ArrayLike, centres_xy: ArrayLike, radius: float, samples: int = 720) -> FloatArray:
+    """Normalised image centroids of coplanar discs (object z = 0) seen from T_cam_obj.
+
+    A circle projects to an ellipse whose centre is not the image of the circle's centre (the
+    perspective bias of a blob centroid, zero only for a fronto-parallel disc). The area centroid
+    of the projected outline (a polygon of ``samples`` vertices, shoelace formula) gives what a
+    blob detector measures.
+    """
+    T = np.asarray(T_cam_obj, dtype=float)
+    a = np.linspace(0.0, 2.0 * np.pi, samples, endpoint=False)
+    out = []
+    for cx, cy in np.atleast_2d(np.asarray(centres_xy, dtype=float)):
+        ring = np.column_stack([cx + radius * np.cos(a), cy + radius * np.sin(a), np.zeros(samples)])
+        p = project_normalized(transform_points(T, ring))
+        x, y = p[:, 0], p[:, 1]
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        cr = x * yn - xn * y
+        A = 0.5 * cr.sum()
+        out.append([((x + xn) * cr).sum() / (6.0 * A), ((y + yn) * cr).sum() / (6.0 * A)])
+    return np.array(out)
+
+
+def pose_from_discs(object_xy: ArrayLike, image_xy: ArrayLike, radius: float, iterations: int = 3) -> FloatArray:
+    """Pose T_cam_obj from the measured image centroids of n >= 4 coplanar discs of known radius.
+
+    The analytic estimate (:func:`pose_from_coplanar_points`, refined by :func:`refine_pose`) is
+    repeated on centroids corrected by the perspective bias that the current estimate predicts
+    (:func:`disc_image_centroids` minus the projected centres); each pass removes most of the
+    remaining bias.
+    """
+    obj_xy = np.atleast_2d(np.asarray(object_xy, dtype=float))
+    obj = np.column_stack([obj_xy, np.zeros(len(obj_xy))])
+    meas = np.asarray(image_xy, dtype=float)
+    T = refine_pose(pose_from_coplanar_points(obj_xy, meas), obj, meas)
+    for _ in range(iterations):
+        bias = disc_image_centroids(T, obj_xy, radius) - project_normalized(transform_points(T, obj))
+        T = refine_pose(T, obj, meas - bias)
+    return T

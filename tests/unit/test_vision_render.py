@@ -1,0 +1,132 @@
+"""Features and poses measured on images rendered by pybullet (rc2_sim.targets + rc2_vision.features).
+
+Oracles: the pinhole model at the known world positions of the discs, the target's known pose,
+and the closed-form moments of synthetic shapes drawn by OpenCV.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from rc2_core.robots import load_robot_spec
+from rc2_sim.camera import PinholeCamera, pose_matrix
+from rc2_sim.physics import Simulation
+from rc2_sim.targets import PlanarTarget
+from rc2_vision.camera_model import Intrinsics
+from rc2_vision.features import BlobDetector, check_rgb8, colours_from_rgba, image_moments, order_by_angle
+from rc2_vision.pose import disc_image_centroids, pose_from_discs, rotation_angle
+
+# The brief's bound. Measured: <= 0.31 px on tilted discs, 0.02-0.06 px facing the camera; the rest
+# is the perspective bias of a disc's centroid (up to 0.25 px here), removed by the pose estimator.
+PROJECTION_TOL_PX = 0.5
+# After the perspective-bias correction the centroid matches the projected outline's area centroid
+# to ~0.07 px (rasterisation of 600-1400 pixel blobs); 0.15 px leaves a factor 2.
+CENTROID_TOL_PX = 0.15
+# Pose of a 0.16 m square of discs at 0.5 m, 640x480, f = 600 px, noiseless render (brief: 1 mm, 0.1 deg).
+# Measured: <= 0.07 mm and 0.02 deg.
+POSE_TOL_M = 1e-3
+POSE_TOL_RAD = math.radians(0.1)
+
+HALF = 0.08
+RADIUS = 0.015
+CAM = PinholeCamera(width=640, height=480, fx=600.0, fy=600.0, cx=320.0, cy=240.0)
+T_WORLD_CAM = pose_matrix((2.0, 0.0, 0.5), (math.pi, 0.0, 0.0))  # 0.5 m above the plane z = 0, looking down
+TARGET_RPY = [(0.0, 0.0, 0.3), (0.3, -0.2, 1.0), (-0.35, 0.25, -2.0)]
+
+
+def _render(target: PlanarTarget, cam: PinholeCamera = CAM) -> np.ndarray:
+    # the pendulum's rod (at the world origin) is turned along -x, 2 m away from the target
+    with Simulation(load_robot_spec("pendulum").urdf_path, targets=[target]) as sim:
+        sim.reset(np.array([-math.pi / 2]), np.zeros(1))
+        rgb, _depth = sim.render(cam, T_WORLD_CAM)
+    return rgb
+
+
+def _target(rpy: tuple[float, float, float], position: tuple[float, float, float] = (2.05, 0.02, 0.0)) -> PlanarTarget:
+    pts = ((HALF, HALF), (-HALF, HALF), (-HALF, -HALF), (HALF, -HALF))
+    return PlanarTarget(position=position, rpy=rpy, points=pts, disc_radius=RADIUS, plate_size=(2.5 * HALF, 2.5 * HALF),
+                        segment=(0, 1))
+
+
+@pytest.mark.parametrize("rpy", TARGET_RPY)
+def test_discs_appear_where_the_pinhole_model_projects_them(rpy: tuple[float, float, float]) -> None:
+    target = _target(rpy)
+    rgb = _render(target)
+    uv = BlobDetector(colours_from_rgba(target.colours)).points(rgb)
+    assert uv is not None, "a disc was not found"
+    expected = CAM.project_world(T_WORLD_CAM, target.world_points())
+    assert np.abs(uv - expected).max() < PROJECTION_TOL_PX
+    # with the perspective bias of each disc predicted, the match is 3x tighter
+    K = Intrinsics.from_K(CAM.K)
+    T_cam_obj = np.linalg.inv(T_WORLD_CAM) @ target.T_world_target
+    predicted = K.to_pixels(disc_image_centroids(T_cam_obj, np.array(target.points), RADIUS))
+    assert np.abs(uv - predicted).max() < CENTROID_TOL_PX
+
+
+def test_small_image_too() -> None:
+    """320x240 at f = 300 px: the same discs are a quarter of the pixels and still within the bound."""
+    cam = PinholeCamera(width=320, height=240, fx=300.0, fy=300.0, cx=160.0, cy=120.0)
+    target = _target((0.2, 0.1, 0.5))
+    uv = BlobDetector(colours_from_rgba(target.colours)).points(_render(target, cam))
+    assert uv is not None
+    assert np.abs(uv - cam.project_world(T_WORLD_CAM, target.world_points())).max() < PROJECTION_TOL_PX
+
+
+@pytest.mark.parametrize("rpy", TARGET_RPY)
+def test_pose_from_the_rendered_image_matches_ground_truth(rpy: tuple[float, float, float]) -> None:
+    target = _target(rpy)
+    uv = BlobDetector(colours_from_rgba(target.colours)).points(_render(target))
+    assert uv is not None
+    K = Intrinsics.from_K(CAM.K)
+    T_hat = pose_from_discs(np.array(target.points), K.to_normalized(uv), RADIUS)
+    T_true = np.linalg.inv(T_WORLD_CAM) @ target.T_world_target
+    assert np.linalg.norm(T_hat[:3, 3] - T_true[:3, 3]) < POSE_TOL_M
+    assert rotation_angle(T_hat[:3, :3], T_true[:3, :3]) < POSE_TOL_RAD
+
+
+def test_a_disc_out_of_view_is_reported_missing_and_the_order_is_by_colour() -> None:
+    target = _target((0.0, 0.0, 0.0), position=(2.0 + 0.3, 0.0, 0.0))  # +x of the target: off the image's left
+    det = BlobDetector(colours_from_rgba(target.colours))
+    blobs = det.detect(_render(target))
+    assert det.points(_render(target)) is None
+    seen = [b is not None for b in blobs]
+    assert seen.count(False) >= 1 and seen.count(True) >= 1
+
+
+def test_moments_of_drawn_shapes() -> None:
+    """Area, centroid and orientation of an ellipse drawn by OpenCV (closed forms: area, centre, angle)."""
+    img = np.zeros((240, 320, 3), np.uint8)
+    a, b, ang = 40, 15, 30.0
+    cv2.ellipse(img, (150, 110), (a, b), ang, 0, 360, (255, 0, 0), -1)
+    cv2.circle(img, (60, 60), 12, (0, 255, 0), -1)
+    det = BlobDetector(((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)))
+    red, green = det.detect(img)
+    assert red is not None and green is not None
+    # a filled OpenCV ellipse includes its one-pixel outline: about pi (a + 1/2) (b + 1/2) pixels; the
+    # rasterised outline is ragged by ~1/2 px along a 180 px perimeter, i.e. ~2 % of the area
+    assert red.area == pytest.approx(math.pi * (a + 0.5) * (b + 0.5), rel=0.02)
+    assert (red.u, red.v) == pytest.approx((150.0, 110.0), abs=0.05)
+    # v points down, so OpenCV's clockwise-on-screen angle is the positive image angle
+    assert red.moments.orientation == pytest.approx(math.radians(ang), abs=math.radians(1.0))
+    assert (green.u, green.v) == pytest.approx((60.0, 60.0), abs=0.05)
+    # moments of the full image shifted consistently with the region's
+    m = image_moments((img[:, :, 1] > 0).astype(np.uint8))
+    assert m.centroid == pytest.approx((60.0, 60.0), abs=0.05)
+    assert green.moments.m10 / green.moments.m00 == pytest.approx(green.u)
+
+
+def test_order_by_angle_is_independent_of_the_input_order_and_bad_images_are_refused() -> None:
+    pts = np.array([[10.0, 10.0], [30.0, 12.0], [28.0, 31.0], [9.0, 29.0]])
+    ref = order_by_angle(pts)
+    for perm in ([3, 2, 1, 0], [1, 3, 0, 2]):
+        np.testing.assert_array_equal(order_by_angle(pts[perm]), ref)
+    with pytest.raises(ValueError):
+        check_rgb8(np.zeros((10, 10, 4), np.uint8))
+    with pytest.raises(ValueError):
+        check_rgb8(np.zeros((10, 10, 3), np.float32))
+    with pytest.raises(ValueError):
+        BlobDetector(((1.0, 0.0, 0.0), (1.0, 0.05, 0.0)))  # same hue: labels would swap
