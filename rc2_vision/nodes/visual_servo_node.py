@@ -1,0 +1,337 @@
+"""``visual_servo`` node: IBVS or PBVS, as a camera twist or as joint velocities through the arm's Jacobian.
+
+Thin wrapper around :class:`rc2_vision.control.IBVS` / :class:`rc2_vision.control.PBVS`.
+
+Topics in: ``vision/features`` (PolygonStamped, pixels, from feature_extractor), ``camera/camera_info``
+(intrinsics: pixels -> normalised coordinates), ``vision/object_pose`` (PoseStamped, object in the
+camera optical frame: PBVS, and the current depths of IBVS when ``object_points`` is set),
+``joint_states`` (``output: joint_velocity`` only).
+
+Topics out:
+
+- ``vision/camera_twist`` (TwistStamped, camera optical frame, stamp and frame_id of the features or
+  pose it answers): [v; omega] = -lambda L^+ (s - s*) (IBVS, L at the current / desired features or
+  their mean, 002 eq. (171)) or [-lambda R^T t; -lambda theta u] (PBVS).
+- ``joint_commands`` (JointState, ``velocity`` by name; ``output: joint_velocity``): one answer per
+  joint state, with that state's stamp (lockstep): qd = -lambda (L J_c(q))^+ e (IBVS, through the
+  image Jacobian of 002 eq. (170)) or J_c(q)^+ v_c (PBVS), J_c the Jacobian of the camera frame
+  (``camera_frame`` + ``camera_xyz``/``camera_rpy``); scaled down uniformly to the URDF velocity limits.
+
+Zero velocity ("hold") whenever the law cannot act, with /diagnostics saying why: no CameraInfo,
+features lost (an empty polygon) or of the wrong count, features or pose older than
+``feature_timeout_s`` (sim time) at a joint state, NaN/inf inputs, a singular Jacobian; and when
+converged (||e||^2 < ``stop_threshold``, normalised units). The node never crashes on a message.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, JointState
+
+from rc2_control.model import RobotModel
+from rc2_core import rosutil
+from rc2_core.params import param
+from rc2_sim.camera import pose_matrix
+from rc2_vision.camera_model import Intrinsics, transform_points
+from rc2_vision.control import IBVS, IBVS_MODES, PBVS, pbvs_error
+from rc2_vision.interaction import camera_jacobian
+
+LAWS = ("ibvs", "pbvs")
+OUTPUTS = ("camera_twist", "joint_velocity")
+
+
+@dataclass(frozen=True)
+class VisualServoParams:
+    """Parameters of the visual_servo node."""
+
+    law: str = param("ibvs", "ibvs (features) or pbvs (object pose)", choices=LAWS)
+    output: str = param("camera_twist", "camera_twist (vision/camera_twist only) or joint_velocity "
+                        "(also joint_commands through the arm's Jacobian)", choices=OUTPUTS)
+    interaction: str = param("desired", "IBVS: L at the current features, the desired ones or their mean",
+                             choices=IBVS_MODES)
+    gain: float = param(1.0, "lambda [1/s]", low=1e-6, high=1e4)
+    desired_features: tuple[float, ...] = param((), "IBVS: s* in pixels, (u, v) per feature, in feature order [px]")
+    desired_depth: tuple[float, ...] = param((0.5,), "IBVS: Z* per feature (one value = every feature) [m]",
+                                             low=1e-6)
+    object_points: tuple[float, ...] = param((), "IBVS: (x, y) of each feature in the target frame: current depths "
+                                             "from vision/object_pose (() = use desired_depth) [m]")
+    desired_pose_xyz: tuple[float, ...] = param((0.0, 0.0, 0.5), "PBVS: object position in the desired camera "
+                                                "frame [m]")
+    desired_pose_rpy: tuple[float, ...] = param((math.pi, 0.0, 0.0), "PBVS: object roll-pitch-yaw in the desired "
+                                                "camera frame [rad]")
+    stop_threshold: float = param(5e-5, "converged (zero velocity) when ||e||^2 is below this (normalised "
+                                  "units; PBVS: [m^2 + rad^2])", low=0.0)
+    feature_timeout_s: float = param(0.5, "features/pose older than this at a joint state: hold [s, sim time]",
+                                     low=1e-6)
+    max_linear: float = param(0.5, "camera twist bound |v| (scaled down uniformly beyond) [m/s]", low=1e-6)
+    max_angular: float = param(1.0, "camera twist bound |omega| [rad/s]", low=1e-6)
+    robot: str = param("scara", "robot (output joint_velocity)")
+    camera_frame: str = param("tool", "model frame carrying the camera (output joint_velocity)")
+    camera_xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame position in camera_frame [m]")
+    camera_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame roll-pitch-yaw in camera_frame [rad]")
+
+
+def _finite3(v: tuple[float, ...], name: str) -> tuple[float, float, float]:
+    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        raise ValueError(f"{name}: need 3 finite values, got {list(v)}")
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+class VisualServoNode(Node):
+    """The visual_servo node (see module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("visual_servo", **kwargs)
+        self.p: VisualServoParams = rosutil.declare_params(self, VisualServoParams)
+        try:
+            self._build()
+        except (ValueError, TypeError) as exc:
+            raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
+        self.log = self.get_logger()  # type: ignore[no-untyped-call]
+        self.throttle = rosutil.Throttle(2.0)
+        self.diag = rosutil.Diagnostics(self)
+        self.diag.update(law=self.p.law, output=self.p.output, gain=self.p.gain, rejected=0)
+        self.intrinsics: Intrinsics | None = None
+        self.s: np.ndarray | None = None  # latest normalised features (N, 2)
+        self.s_t: float | None = None  # their stamp [s]
+        self.lost = True
+        self.T_cam_obj: np.ndarray | None = None
+        self.pose_t: float | None = None
+        self.twist = np.zeros(6)
+        self.twist_t: float | None = None
+        self.hold_reason = "no features yet"
+        self.n_rejected = 0
+        self.e2 = math.inf
+        self.twist_pub = self.create_publisher(TwistStamped, "vision/camera_twist", 10)
+        self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, 10)
+        self.create_subscription(PolygonStamped, "vision/features", self.on_features, 10)
+        self.create_subscription(PoseStamped, "vision/object_pose", self.on_pose, 10)
+        if self.p.output == "joint_velocity":
+            self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.STATE_QOS)
+            self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
+            self.cmd = JointState()
+            self.cmd.name = list(self.model.joint_names)
+
+    def _build(self) -> None:
+        p = self.p
+        self.ibvs = IBVS(p.gain, p.interaction)
+        self.pbvs = PBVS(p.gain)
+        self.s_star: np.ndarray | None = None
+        if p.law == "ibvs":
+            if not p.desired_features or len(p.desired_features) % 2:
+                raise ValueError(f"desired_features: need (u, v) per feature, got {len(p.desired_features)} values")
+            self.n = len(p.desired_features) // 2
+            self.s_star_px = np.asarray(p.desired_features, dtype=float).reshape(-1, 2)
+            if len(p.desired_depth) not in (1, self.n):
+                raise ValueError(f"desired_depth: need 1 or {self.n} values, got {len(p.desired_depth)}")
+            self.Z_star = np.broadcast_to(np.asarray(p.desired_depth, dtype=float), (self.n,)).copy()
+            self.object_pts: np.ndarray | None = None
+            if p.object_points:
+                if len(p.object_points) != 2 * self.n:
+                    raise ValueError(f"object_points: need {2 * self.n} values, got {len(p.object_points)}")
+                xy = np.asarray(p.object_points, dtype=float).reshape(-1, 2)
+                self.object_pts = np.column_stack([xy, np.zeros(self.n)])
+        self.T_camstar_obj = pose_matrix(_finite3(p.desired_pose_xyz, "desired_pose_xyz"),
+                                         _finite3(p.desired_pose_rpy, "desired_pose_rpy"))
+        self.T_frame_cam = pose_matrix(_finite3(p.camera_xyz, "camera_xyz"), _finite3(p.camera_rpy, "camera_rpy"))
+        if p.output == "joint_velocity":
+            self.model = RobotModel.from_robot(p.robot)
+            self.model.frame_id(p.camera_frame)  # raises naming the known frames
+            self.vlim = np.asarray(self.model.velocity_limit, dtype=float)
+
+    # ------------------------------------------------------------------ input
+    def reject(self, key: str, text: str, t_s: float) -> None:
+        self.n_rejected += 1
+        rosutil.report_rejection(self.log, self.throttle, self.diag, key, text, self.n_rejected, t_s)
+
+    def hold(self, reason: str, t_s: float, level: str = "warn") -> None:
+        self.twist = np.zeros(6)
+        if reason != self.hold_reason and self.throttle("hold:" + reason):
+            self.log.warning(f"holding: {reason}")
+        self.hold_reason = reason
+        self.diag.set(level, f"hold: {reason}", t_s)
+
+    def on_info(self, msg: CameraInfo) -> None:
+        try:
+            K = Intrinsics.from_K(list(msg.k), int(msg.width), int(msg.height))
+        except ValueError as exc:
+            self.reject("camera_info", f"camera/camera_info: {exc}", rosutil.stamp_to_s(msg.header.stamp))
+            return
+        if self.intrinsics is None and self.p.law == "ibvs":
+            self.s_star_n = K.to_normalized(self.s_star_px)
+        self.intrinsics = K
+
+    def on_pose(self, msg: PoseStamped) -> None:
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        p, o = msg.pose.position, msg.pose.orientation
+        vals = np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w], dtype=float)
+        qn = float(np.linalg.norm(vals[3:]))
+        if not np.all(np.isfinite(vals)) or not 0.5 < qn < 2.0:
+            self.reject("pose", "vision/object_pose: non-finite position or non-unit quaternion", t)
+            return
+        x, y, z, w = vals[3:] / qn
+        R = np.array([
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ])
+        T = np.eye(4)
+        T[:3, :3], T[:3, 3] = R, vals[:3]
+        self.T_cam_obj, self.pose_t = T, t
+        if self.p.law == "pbvs":
+            self.update_pbvs(msg)
+
+    def on_features(self, msg: PolygonStamped) -> None:
+        if self.p.law != "ibvs":
+            return
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        if self.intrinsics is None:
+            self.hold("no camera/camera_info yet", t)
+            self.publish_twist(msg.header)
+            return
+        pts = np.array([[q.x, q.y] for q in msg.polygon.points], dtype=float).reshape(-1, 2)
+        if len(pts) == 0:
+            self.lost = True
+            self.hold("features lost", t)
+            self.publish_twist(msg.header)
+            return
+        if len(pts) != self.n or not np.all(np.isfinite(pts)):
+            self.lost = True
+            self.reject("features", f"vision/features: expected {self.n} finite points, got {len(pts)}", t)
+            self.hold("feature count mismatch" if len(pts) != self.n else "non-finite features", t)
+            self.publish_twist(msg.header)
+            return
+        self.lost = False
+        self.s, self.s_t = self.intrinsics.to_normalized(pts), t
+        self.update_ibvs(msg)
+
+    # ------------------------------------------------------------------ laws
+    def current_depths(self, t: float) -> np.ndarray:
+        if self.object_pts is not None and self.T_cam_obj is not None and self.pose_t is not None \
+                and abs(t - self.pose_t) <= self.p.feature_timeout_s:
+            Z = transform_points(self.T_cam_obj, self.object_pts)[:, 2]
+            if np.all(Z > 0):
+                return np.asarray(Z, dtype=float)
+        return self.Z_star
+
+    def update_ibvs(self, msg: PolygonStamped) -> None:
+        assert self.s is not None
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        e = self.s.reshape(-1) - self.s_star_n.reshape(-1)
+        self.e2 = float(e @ e)
+        self.diag.update(error_sq=f"{self.e2:.3g}")
+        if self.e2 < self.p.stop_threshold:
+            self.hold("converged", t, level="ok")
+        else:
+            try:
+                self.twist = self.limit(self.ibvs.camera_twist(self.s, self.current_depths(t), self.s_star_n,
+                                                               self.Z_star))
+                self.hold_reason = ""
+                self.diag.set("ok", "servoing", t)
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                self.hold(f"IBVS failed: {exc}", t)
+        self.twist_t = t
+        self.publish_twist(msg.header)
+        self.diag.tick(t)
+
+    def update_pbvs(self, msg: PoseStamped) -> None:
+        assert self.T_cam_obj is not None
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        tr, tu = pbvs_error(self.T_cam_obj, self.T_camstar_obj)
+        self.e2 = float(tr @ tr + tu @ tu)
+        self.diag.update(error_sq=f"{self.e2:.3g}")
+        if self.e2 < self.p.stop_threshold:
+            self.hold("converged", t, level="ok")
+        else:
+            self.twist = self.limit(self.pbvs.camera_twist(self.T_cam_obj, self.T_camstar_obj))
+            self.hold_reason = ""
+            self.diag.set("ok", "servoing", t)
+        self.twist_t = t
+        self.publish_twist(msg.header)
+        self.diag.tick(t)
+
+    def limit(self, twist: np.ndarray) -> np.ndarray:
+        """Scale the twist down uniformly so that |v| <= max_linear and |omega| <= max_angular."""
+        if not np.all(np.isfinite(twist)):
+            raise ValueError("non-finite twist")
+        k = max(1.0, float(np.linalg.norm(twist[:3])) / self.p.max_linear,
+                float(np.linalg.norm(twist[3:])) / self.p.max_angular)
+        return twist / k
+
+    def publish_twist(self, header: Any) -> None:
+        out = TwistStamped()
+        out.header = header
+        v = self.twist
+        out.twist.linear.x, out.twist.linear.y, out.twist.linear.z = (float(a) for a in v[:3])
+        out.twist.angular.x, out.twist.angular.y, out.twist.angular.z = (float(a) for a in v[3:])
+        self.twist_pub.publish(out)
+
+    # ------------------------------------------------------------------ joint output
+    def on_state(self, msg: JointState) -> None:
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        qd = np.zeros(self.model.nv)
+        try:
+            q = self.joint_positions(msg)
+            qd = self.joint_velocity(q, t)
+        except ValueError as exc:
+            self.reject("joint_states", f"joint_states: {exc}", t)
+        self.cmd.header.stamp = msg.header.stamp
+        self.cmd.velocity = [float(v) for v in qd]
+        self.cmd_pub.publish(self.cmd)
+
+    def joint_positions(self, msg: JointState) -> np.ndarray:
+        names = list(msg.name)
+        if len(msg.position) != len(names) or set(self.model.joint_names) - set(names):
+            raise ValueError(f"need positions of {self.model.joint_names}, got {names}")
+        q = np.array([msg.position[names.index(j)] for j in self.model.joint_names], dtype=float)
+        if not np.all(np.isfinite(q)):
+            raise ValueError("non-finite positions")
+        return q
+
+    def joint_velocity(self, q: np.ndarray, t: float) -> np.ndarray:
+        zero = np.zeros(self.model.nv)
+        stamp_t = self.s_t if self.p.law == "ibvs" else self.pose_t
+        if stamp_t is None or self.twist_t is None:
+            self.hold("no features yet" if self.p.law == "ibvs" else "no pose yet", t)
+            return zero
+        if self.p.law == "ibvs" and self.lost:
+            return zero
+        if t - stamp_t > self.p.feature_timeout_s:
+            self.hold(f"features older than {self.p.feature_timeout_s} s", t)
+            return zero
+        if not np.any(self.twist):  # converged or holding for a reason already reported
+            return zero
+        Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame), self.model.fk(q, self.p.camera_frame),
+                             self.T_frame_cam)
+        try:
+            if self.p.law == "ibvs":
+                assert self.s is not None
+                qd = self.ibvs.joint_velocity(self.s, self.current_depths(t), self.s_star_n, self.Z_star, Jc)
+            else:
+                qd = np.linalg.pinv(Jc) @ self.twist
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            self.hold(f"Jacobian: {exc}", t)
+            return zero
+        if not np.all(np.isfinite(qd)):
+            self.hold("non-finite joint velocity", t)
+            return zero
+        k = max(1.0, float(np.max(np.abs(qd) / self.vlim)))
+        return np.asarray(qd / k, dtype=float)
+
+
+PARAMETER_GROUPS: dict[str, type[Any]] = {"": VisualServoParams}
+
+
+def main(argv: list[str] | None = None) -> int:
+    return rosutil.run_node(VisualServoNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
