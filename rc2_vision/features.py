@@ -16,6 +16,7 @@ the blobs are; for several blobs of one colour :func:`order_by_angle` gives a st
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -153,6 +154,19 @@ class BlobDetector:
             blobs.append(Blob(u + x0, v + y0, float(m.m00), mom))
         return blobs
 
+    def detect_many(self, rgb: NDArray[np.uint8], n: int, colour: int = 0) -> list[Blob]:
+        """The ``n`` largest blobs of one colour (fewer when fewer are found), largest first."""
+        mask = self.masks(rgb)[colour]
+        count, labels, stats, _c = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        order = sorted(range(1, count), key=lambda k: -int(stats[k, cv2.CC_STAT_AREA]))
+        out = []
+        for k in order[:n]:
+            if stats[k, cv2.CC_STAT_AREA] < self.min_area:
+                break
+            m = image_moments((labels == k).astype(np.float32))
+            out.append(Blob(m.centroid[0], m.centroid[1], float(m.m00), m))
+        return out
+
     def points(self, rgb: NDArray[np.uint8]) -> FloatArray | None:
         """(N, 2) centroids in colour order, or ``None`` when any blob is missing."""
         blobs = self.detect(rgb)
@@ -185,3 +199,19 @@ def order_by_angle(uv: ArrayLike) -> FloatArray:
 def colours_from_rgba(rgba: Sequence[Sequence[float]]) -> tuple[tuple[float, float, float], ...]:
     """RGB triples of a list of RGBA colours."""
     return tuple((float(c[0]), float(c[1]), float(c[2])) for c in rgba)
+
+
+def match_to_previous(previous: ArrayLike, current: ArrayLike) -> FloatArray:
+    """``current`` points reordered to follow ``previous`` (the permutation of least total squared distance).
+
+    Keeps the order of same-coloured features stable from frame to frame while each point moves less
+    than half the distance between neighbours per frame. Exhaustive over permutations (n <= 8).
+    """
+    prev = np.atleast_2d(np.asarray(previous, dtype=float))
+    cur = np.atleast_2d(np.asarray(current, dtype=float))
+    if prev.shape != cur.shape or len(cur) > 8:
+        raise ValueError(f"cannot match {cur.shape} points to {prev.shape} (at most 8)")
+    D = ((prev[:, None, :] - cur[None, :, :]) ** 2).sum(axis=2)
+    best = min(itertools.permutations(range(len(cur))), key=lambda pm: sum(D[i, j] for i, j in enumerate(pm)))
+    out: FloatArray = cur[list(best)]
+    return out

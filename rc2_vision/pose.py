@@ -257,7 +257,7 @@ def pose_from_discs(object_xy: ArrayLike, image_xy: ArrayLike, radius: float, it
     obj = np.column_stack([obj_xy, np.zeros(len(obj_xy))])
     meas = np.asarray(image_xy, dtype=float)
     T = refine_pose(pose_from_coplanar_points(obj_xy, meas), obj, meas)
-    for _ in range(iterations):
+    for _ in range(iterations if radius > 0 else 0):
         bias = disc_image_centroids(T, obj_xy, radius) - project_normalized(transform_points(T, obj))
         T = refine_pose(T, obj, meas - bias)
     return T

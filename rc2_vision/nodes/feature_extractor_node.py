@@ -35,7 +35,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_vision.camera_model import Intrinsics
-from rc2_vision.features import DEFAULT_COLOURS, BlobDetector
+from rc2_vision.features import DEFAULT_COLOURS, Blob, BlobDetector, match_to_previous, order_by_angle
 from rc2_vision.pose import pose_from_discs
 
 ENCODINGS = ("rgb8", "bgr8")
@@ -56,6 +56,9 @@ class FeatureExtractorParams:
     object_points: tuple[float, ...] = param((0.05, 0.05, -0.05, 0.05, -0.05, -0.05, 0.05, -0.05),
                                              "disc centres (x, y) in the target frame, 2 values per feature "
                                              "(() = no pose) [m]")
+    blobs_per_colour: int = param(1, "1: one blob per colour, in colour order; n > 1: n blobs of the single "
+                                  "colour given, first ordered by angle about their centroid (counter-clockwise "
+                                  "from +u), then tracked frame to frame", low=1, high=8)
     disc_radius: float = param(0.012, "disc radius for the perspective-bias correction (0 = none) [m]",
                                low=0.0, high=10.0)
 
@@ -72,7 +75,10 @@ class FeatureExtractorNode(Node):
                 raise ValueError(f"colours: need 3 values per feature, got {len(p.colours)}")
             rgb = tuple((p.colours[i], p.colours[i + 1], p.colours[i + 2]) for i in range(0, len(p.colours), 3))
             self.detector = BlobDetector(rgb, p.hue_tol, p.min_saturation, p.min_value, p.min_area)
-            self.n = len(rgb)
+            self.n = len(rgb) if p.blobs_per_colour == 1 else p.blobs_per_colour
+            if p.blobs_per_colour > 1 and len(rgb) != 1:
+                raise ValueError("blobs_per_colour > 1 needs exactly one colour")
+            self.previous: np.ndarray | None = None
             self.object_xy: np.ndarray | None = None
             if p.object_points:
                 if len(p.object_points) != 2 * self.n:
@@ -125,17 +131,26 @@ class FeatureExtractorNode(Node):
         if rgb is None:
             return
         self.n_images += 1
-        blobs = self.detector.detect(np.ascontiguousarray(rgb))
         out = PolygonStamped()
         out.header = msg.header
+        blobs: list[Blob | None]
+        if self.p.blobs_per_colour == 1:
+            blobs = list(self.detector.detect(np.ascontiguousarray(rgb)))
+        else:
+            many = self.detector.detect_many(np.ascontiguousarray(rgb), self.n)
+            blobs = [*many, *([None] * (self.n - len(many)))]
         missing = [i for i, b in enumerate(blobs) if b is None]
         if missing:
             self.n_lost += 1
+            self.previous = None  # re-acquire by angle
             self.features_pub.publish(out)  # empty: the feature set is incomplete
             self.diag.update(lost=self.n_lost, missing=missing)
             self.diag.set("warn", f"features lost: {len(missing)} of {self.n} blobs not found", t)
             return
         uv = np.array([[b.u, b.v] for b in blobs if b is not None])
+        if self.p.blobs_per_colour > 1:
+            uv = order_by_angle(uv) if self.previous is None else match_to_previous(self.previous, uv)
+            self.previous = uv
         out.polygon.points = [Point32(x=float(u), y=float(v), z=0.0) for u, v in uv]
         self.features_pub.publish(out)
         if self.object_xy is not None and self.intrinsics is not None:

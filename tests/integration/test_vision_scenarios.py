@@ -1,0 +1,83 @@
+"""scara_ibvs through ``rc2 launch``: rendered images -> feature_extractor -> visual_servo -> scara, with a bag.
+
+Oracles: the scenario's own desired features and goal (config/scenarios/scara_ibvs.yaml), the ideal
+exponential decay e(0) exp(-lambda t) of IBVS, the pinhole model at the goal, RobotModel's forward
+kinematics on the recorded joint states, and the lockstep stamps.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from rc2_control.model import RobotModel
+
+pytestmark = pytest.mark.integration
+
+SCENARIO = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "scara_ibvs.yaml"
+STOP = 5e-5  # ||e||^2 in normalised units (the servo's stop_threshold)
+# Measured: the error follows e(0) exp(-lambda t) to within -20 % / +5 % (L at the mean of current and
+# desired features decays a little faster than the ideal; the 40 ms image period and the lockstep
+# command add a small lag); the band is that, doubled.
+DECAY_BAND = (0.6, 1.1)
+# The stop time of the ideal exponential, ln(||e0||^2 / STOP) / (2 lambda); measured ~7 % early.
+STOP_TIME_REL = 0.15
+# At the stop ||e|| < 7e-3 (normalised): about 7e-3 * Z = 5 mm of camera position at Z = 0.7 m.
+GOAL_TOL_M = 0.01
+GOAL_XY, GOAL_Z = np.array([1.2, 0.8]), 0.7
+
+
+def _t(stamp: object) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9  # type: ignore[attr-defined]
+
+
+def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario) -> None:
+    cfg = yaml.safe_load(SCENARIO.read_text())
+    servo = next(n for n in cfg["nodes"] if n["name"] == "visual_servo")["parameters"]
+    sim = next(n for n in cfg["nodes"] if n["name"] == "sim")["parameters"]
+    lam = servo["gain"]
+    fx, fy = sim["camera"]["fx"], sim["camera"]["fy"]
+    s_star = np.array(servo["desired_features"], dtype=float)
+    res = run_scenario("scara_ibvs")
+    assert res.returncode == 0, res.stdout
+    bag = res.bag
+
+    feats = [(_t(m.header.stamp), np.array([[p.x, p.y] for p in m.polygon.points]).reshape(-1))
+             for _ns, m in bag.messages("/vision/features")]
+    assert len(feats) >= 60, "expected ~75 images in 3 s at 25 Hz"
+    assert all(f.size == s_star.size for _t0, f in feats), "features lost during the run"
+    # every image (hence feature set) carries the stamp of a simulator state: multiples of the camera period
+    period = 1.0 / sim["camera"]["rate_hz"]
+    stamps = np.array([t for t, _f in feats])
+    assert np.allclose(stamps / period, np.round(stamps / period), atol=1e-6)
+    js = bag.joint_states("/joint_states")
+    feat_ns = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _ns, m in bag.messages("/vision/features")]
+    assert np.all(np.isin(np.array(feat_ns, dtype=np.int64), js.stamp_ns))
+    # the servo answered every state (lockstep)
+    cmd_t = np.array([_t(m.header.stamp) for _ns, m in bag.messages("/joint_commands")])
+    assert len(cmd_t) >= len(js.t) - 1
+
+    # feature error, normalised: per-axis focal lengths
+    scale = np.tile([1.0 / fx, 1.0 / fy], s_star.size // 2)
+    e = np.array([np.linalg.norm((f - s_star) * scale) for _t0, f in feats])
+    t0 = stamps[0]
+    stop = int(np.argmax(e ** 2 < STOP)) if np.any(e ** 2 < STOP) else None
+    assert stop is not None, f"never converged: final ||e||^2 = {e[-1] ** 2}"
+    ideal = e[0] * np.exp(-lam * (stamps - t0))
+    ratio = e[:stop] / ideal[:stop]
+    assert DECAY_BAND[0] < ratio.min() and ratio.max() < DECAY_BAND[1], ratio
+    t_ideal = math.log(e[0] ** 2 / STOP) / (2 * lam)
+    assert stamps[stop] - t0 == pytest.approx(t_ideal, rel=STOP_TIME_REL)
+
+    # the camera (tool frame) ends at the scenario's goal
+    T = RobotModel.from_robot("scara").fk(js.position[-1], "tool")
+    assert np.linalg.norm(T[:2, 3] - GOAL_XY) < GOAL_TOL_M
+    assert abs(T[2, 3] - GOAL_Z) < GOAL_TOL_M
+    # and the extractor's pose of the square agrees: 0.7 m straight below the camera
+    _ns, pose = bag.messages("/vision/object_pose")[-1]
+    p = pose.pose.position
+    assert np.linalg.norm([p.x, p.y, p.z - GOAL_Z]) < GOAL_TOL_M
