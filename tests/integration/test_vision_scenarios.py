@@ -55,7 +55,7 @@ def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario) -> 
     stamps = np.array([t for t, _f in feats])
     assert np.allclose(stamps / period, np.round(stamps / period), atol=1e-6)
     js = bag.joint_states("/joint_states")
-    feat_ns = [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for _ns, m in bag.messages("/vision/features")]
+    feat_ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _ns, m in bag.messages("/vision/features")]
     assert np.all(np.isin(np.array(feat_ns, dtype=np.int64), js.stamp_ns))
     # the servo answered every state (lockstep)
     cmd_t = np.array([_t(m.header.stamp) for _ns, m in bag.messages("/joint_commands")])
