@@ -17,7 +17,14 @@ from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.physics import Simulation
 from rc2_sim.targets import PlanarTarget
 from rc2_vision.camera_model import Intrinsics
-from rc2_vision.features import BlobDetector, check_rgb8, colours_from_rgba, image_moments, order_by_angle
+from rc2_vision.features import (
+    BlobDetector,
+    check_rgb8,
+    colours_from_rgba,
+    image_moments,
+    match_to_previous,
+    order_by_angle,
+)
 from rc2_vision.pose import disc_image_centroids, pose_from_discs, rotation_angle
 
 # The brief's bound. Measured: <= 0.31 px on tilted discs, 0.02-0.06 px facing the camera; the rest
@@ -130,3 +137,25 @@ def test_order_by_angle_is_independent_of_the_input_order_and_bad_images_are_ref
         check_rgb8(np.zeros((10, 10, 3), np.float32))
     with pytest.raises(ValueError):
         BlobDetector(((1.0, 0.0, 0.0), (1.0, 0.05, 0.0)))  # same hue: labels would swap
+
+
+def test_same_coloured_spheres_are_found_ordered_and_tracked() -> None:
+    """Four red spheres (the scara_ibvs scene): detect_many + order_by_angle, then match_to_previous."""
+    from rc2_sim.physics import Obstacle
+
+    centres = [(2.0 + sx * 0.08, sy * 0.08, 0.0) for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    obs = [Obstacle(f"s{i}", "sphere", c, radius=0.02) for i, c in enumerate(centres)]
+    cam = PinholeCamera(width=320, height=240, fx=300.0, fy=300.0, cx=160.0, cy=120.0)
+    with Simulation(load_robot_spec("pendulum").urdf_path, obstacles=obs) as sim:
+        sim.reset(np.array([-math.pi / 2]), np.zeros(1))
+        rgb, _ = sim.render(cam, T_WORLD_CAM)
+    det = BlobDetector(((0.8, 0.1, 0.1),))
+    blobs = det.detect_many(rgb, 4)
+    assert len(blobs) == 4
+    uv = order_by_angle([[b.u, b.v] for b in blobs])
+    expected = order_by_angle(cam.project_world(T_WORLD_CAM, np.array(centres)))
+    assert np.abs(uv - expected).max() < PROJECTION_TOL_PX
+    # a small motion between frames keeps each point's identity, whatever order the detector gives
+    moved = uv + np.array([3.0, -2.0])
+    np.testing.assert_array_equal(match_to_previous(uv, moved[[2, 0, 3, 1]]), moved)
+    assert len(det.detect_many(rgb, 6)) == 4  # asks for more than there are: the ones found
