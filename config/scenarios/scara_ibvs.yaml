@@ -8,7 +8,8 @@ description: >-
   qd = -lambda (L J_c(q))^+ (s - s*) (L at the mean of current and desired features, current depths
   from the pose) into velocity commands, one per joint state. With lambda = 1.5 1/s the feature
   error falls by about exp(-1.5 t): to ~1 % in 3 s. Images at 25 Hz of sim time; each image carries
-  the stamp of the state it was rendered for.
+  the stamp of the state it was rendered for, and the servo answers that state only once its
+  features are in (image_period_s), so the run does not depend on the machine's speed.
 robot: scara
 duration: 3.0
 record: [/joint_states, /joint_commands, /vision/features, /vision/object_pose, /vision/camera_twist, /diagnostics]
@@ -59,4 +60,5 @@ nodes:
       object_points: [0.08, 0.08, -0.08, 0.08, -0.08, -0.08, 0.08, -0.08]
       camera_frame: tool
       feature_timeout_s: 0.2
+      image_period_s: 0.04
     required: true

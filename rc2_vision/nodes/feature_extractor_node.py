@@ -14,7 +14,8 @@ rendered for):
 - ``vision/object_pose`` (geometry_msgs/PoseStamped): pose of the target frame in the camera
   optical frame, from ``object_points`` (the discs' centres on the target's plane) by the
   homography + SVD/Procrustes of 003 S10.1, Gauss-Newton refinement and the discs' perspective-bias
-  correction. Not published while features are missing or no CameraInfo has arrived.
+  correction. Not published while features are missing. Until the first CameraInfo has arrived the
+  latest image waits for it (features and pose of one image always come together).
 
 Bad input (wrong encoding, data size that does not match width x height x 3, a CameraInfo K that
 is not a pinhole matrix) is rejected with a throttled log and /diagnostics; the node never crashes.
@@ -94,6 +95,7 @@ class FeatureExtractorNode(Node):
         self.diag = rosutil.Diagnostics(self)
         self.diag.update(features=self.n, images=0, lost=0, rejected=0)
         self.intrinsics: Intrinsics | None = None
+        self.deferred: Image | None = None  # an image that came before the first CameraInfo (pose needs K)
         self.n_images = 0
         self.n_lost = 0
         self.n_rejected = 0
@@ -111,6 +113,10 @@ class FeatureExtractorNode(Node):
             self.intrinsics = Intrinsics.from_K(list(msg.k), int(msg.width), int(msg.height))
         except ValueError as exc:
             self.reject("camera_info", f"camera/camera_info: {exc}", rosutil.stamp_to_s(msg.header.stamp))
+            return
+        if self.deferred is not None:  # the simulator publishes each image just before its CameraInfo
+            img, self.deferred = self.deferred, None
+            self.on_image(img)
 
     def decode(self, msg: Image, t: float) -> np.ndarray | None:
         """The image as an (H, W, 3) rgb array, or None (rejected, with the reason)."""
@@ -127,6 +133,9 @@ class FeatureExtractorNode(Node):
 
     def on_image(self, msg: Image) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
+        if self.object_xy is not None and self.intrinsics is None:
+            self.deferred = msg  # processed (features and pose together) when the first CameraInfo arrives
+            return
         rgb = self.decode(msg, t)
         if rgb is None:
             return

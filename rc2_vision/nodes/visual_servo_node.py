@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -70,6 +71,12 @@ class VisualServoParams:
                                   "units; PBVS: [m^2 + rad^2])", low=0.0)
     feature_timeout_s: float = param(0.5, "features/pose older than this at a joint state: hold [s, sim time]",
                                      low=1e-6)
+    image_period_s: float = param(0.0, "lockstep with the camera: a joint state whose stamp is a multiple of this "
+                                  "period is answered only once the features (IBVS) or pose (PBVS) with that "
+                                  "stamp are in, so each image acts from its own state on, whatever the "
+                                  "processing time (0 = answer at once with the latest) [s]", low=0.0)
+    image_wait_s: float = param(2.0, "image_period_s > 0: wall time after which a waiting state is answered with "
+                                "zero velocity [s]", low=0.01, high=60.0)
     max_linear: float = param(0.5, "camera twist bound |v| (scaled down uniformly beyond) [m/s]", low=1e-6)
     max_angular: float = param(1.0, "camera twist bound |omega| [rad/s]", low=1e-6)
     robot: str = param("scara", "robot (output joint_velocity)")
@@ -118,6 +125,11 @@ class VisualServoNode(Node):
             self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
             self.cmd = JointState()
             self.cmd.name = list(self.model.joint_names)
+        self.pending: JointState | None = None  # a state waiting for its image's features (image_period_s)
+        self.pending_since = 0.0  # wall time [s]
+        self.deferred: PolygonStamped | None = None  # features that came before the first CameraInfo
+        if self.p.image_period_s > 0:
+            self.create_timer(0.05, self.check_pending)
 
     def _build(self) -> None:
         p = self.p
@@ -167,6 +179,9 @@ class VisualServoNode(Node):
         if self.intrinsics is None and self.p.law == "ibvs":
             self.s_star_n = K.to_normalized(self.s_star_px)
         self.intrinsics = K
+        if self.deferred is not None:
+            f, self.deferred = self.deferred, None
+            self.on_features(f)
 
     def on_pose(self, msg: PoseStamped) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
@@ -187,14 +202,28 @@ class VisualServoNode(Node):
         self.T_cam_obj, self.pose_t = T, t
         if self.p.law == "pbvs":
             self.update_pbvs(msg)
+            self.answer_pending(t)
 
     def on_features(self, msg: PolygonStamped) -> None:
-        if self.p.law != "ibvs":
+        if self.p.law == "ibvs" and self.intrinsics is None:
+            self._on_features(msg)  # holds and defers
             return
+        if self.p.law != "ibvs":
+            if len(msg.polygon.points) == 0:  # PBVS: no pose will come for this image
+                t = rosutil.stamp_to_s(msg.header.stamp)
+                self.hold("features lost (no pose)", t)
+                self.answer_pending(t)
+            return
+        self.s_t = rosutil.stamp_to_s(msg.header.stamp)  # this image has been seen (even if unusable)
+        self._on_features(msg)
+        self.answer_pending(self.s_t)
+
+    def _on_features(self, msg: PolygonStamped) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
         if self.intrinsics is None:
             self.hold("no camera/camera_info yet", t)
             self.publish_twist(msg.header)
+            self.deferred = msg  # used as soon as the first CameraInfo arrives
             return
         pts = np.array([[q.x, q.y] for q in msg.polygon.points], dtype=float).reshape(-1, 2)
         if len(pts) == 0:
@@ -274,7 +303,35 @@ class VisualServoNode(Node):
         self.twist_pub.publish(out)
 
     # ------------------------------------------------------------------ joint output
+    def _image_state(self, t: float) -> bool:
+        P = self.p.image_period_s
+        return P > 0 and abs(t / P - round(t / P)) * P < 1e-7
+
     def on_state(self, msg: JointState) -> None:
+        t = rosutil.stamp_to_s(msg.header.stamp)
+        self.pending = None  # a newer state: the old one was answered or given up by the simulator
+        seen = self.s_t if self.p.law == "ibvs" else self.pose_t
+        if self._image_state(t) and (seen is None or abs(seen - t) > 1e-7):
+            self.pending = msg  # answered by on_features / on_pose when the image of this state is processed
+            self.pending_since = time.monotonic()
+            return
+        self.answer(msg)
+
+    def check_pending(self) -> None:
+        """A state whose image never gets processed (rejected, dropped) is answered with zero after image_wait_s."""
+        if self.pending is not None and time.monotonic() - self.pending_since > self.p.image_wait_s:
+            msg, self.pending = self.pending, None
+            t = rosutil.stamp_to_s(msg.header.stamp)
+            self.hold(f"no features for the image of t = {t:.3f} s within {self.p.image_wait_s} s (wall)", t)
+            self.answer(msg)
+
+    def answer_pending(self, t_image: float) -> None:
+        if self.p.output == "joint_velocity" and self.pending is not None \
+                and abs(rosutil.stamp_to_s(self.pending.header.stamp) - t_image) < 1e-7:
+            msg, self.pending = self.pending, None
+            self.answer(msg)
+
+    def answer(self, msg: JointState) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
         qd = np.zeros(self.model.nv)
         try:

@@ -165,6 +165,8 @@ def test_extractor_publishes_ordered_pixel_features_and_the_pose_with_the_image_
 def test_extractor_rejects_bad_images_and_reports_lost_features(harness: Callable[..., Harness]) -> None:
     h = harness("extractor", {})
     rgb = _render(TARGET)
+    h.peer.info_pub.publish(_info())  # (without it the pose's images would wait for it)
+    assert wait_for(lambda: h.node.intrinsics is not None)
     h.peer.image_pub.publish(_image(rgb, 0.1, encoding="mono8"))
     assert wait_for(lambda: h.peer.diag_says("feature_extractor", "rejected input: encoding"))
     bad = _image(rgb, 0.2)
@@ -213,26 +215,29 @@ def test_servo_camera_twist_is_the_ibvs_law_and_holds_on_lost_features(harness: 
     assert not np.any(_twist(h.peer.twists[0]))
     assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: no camera/camera_info yet"))
     h.peer.info_pub.publish(_info())
-    assert wait_for(lambda: h.node.intrinsics is not None)
-    h.peer.feat_pub.publish(_features(uv, 0.1))
+    # the features that came before the CameraInfo are used as soon as it arrives
     assert wait_for(lambda: len(h.peer.twists) == 2)
+    assert h.peer.twists[1].header.stamp == rosutil.s_to_stamp(0.05)
+    h.peer.feat_pub.publish(_features(uv, 0.1))
+    assert wait_for(lambda: len(h.peer.twists) == 3)
     K = Intrinsics.from_K(CAM.K)
     uv32 = uv.astype(np.float32).astype(float)
     expected = IBVS(0.8, "mean").camera_twist(K.to_normalized(uv32), [Z_STAR] * 4, K.to_normalized(S_STAR_PX),
                                               [Z_STAR] * 4)
     np.testing.assert_allclose(_twist(h.peer.twists[1]), expected, atol=EXACT)
-    assert h.peer.twists[1].header.stamp == rosutil.s_to_stamp(0.1)
+    np.testing.assert_allclose(_twist(h.peer.twists[2]), expected, atol=EXACT)
+    assert h.peer.twists[2].header.stamp == rosutil.s_to_stamp(0.1)
     h.peer.feat_pub.publish(_features(np.zeros((0, 2)), 0.2))  # lost
-    assert wait_for(lambda: len(h.peer.twists) == 3)
-    assert not np.any(_twist(h.peer.twists[2]))
-    assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: features lost"))
-    h.peer.feat_pub.publish(_features(uv[:3], 0.3))  # size mismatch
     assert wait_for(lambda: len(h.peer.twists) == 4)
     assert not np.any(_twist(h.peer.twists[3]))
-    assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: feature count mismatch"))
-    h.peer.feat_pub.publish(_features(S_STAR_PX + 0.01, 0.4))  # at the goal: converged
+    assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: features lost"))
+    h.peer.feat_pub.publish(_features(uv[:3], 0.3))  # size mismatch
     assert wait_for(lambda: len(h.peer.twists) == 5)
     assert not np.any(_twist(h.peer.twists[4]))
+    assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: feature count mismatch"))
+    h.peer.feat_pub.publish(_features(S_STAR_PX + 0.01, 0.4))  # at the goal: converged
+    assert wait_for(lambda: len(h.peer.twists) == 6)
+    assert not np.any(_twist(h.peer.twists[5]))
     assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: converged"))
 
 
@@ -280,6 +285,28 @@ def test_servo_joint_velocity_through_the_scara_jacobian_answers_each_state(
     assert wait_for(lambda: len(h.peer.commands) == 4)
     assert not np.any(h.peer.commands[3].velocity)
     assert wait_for(lambda: h.peer.diag_says("visual_servo", "rejected input: joint_states"))
+
+
+def test_servo_waits_for_the_features_of_an_image_state(harness: Callable[..., Harness]) -> None:
+    """image_period_s: the state an image was rendered for is answered once that image's features are in."""
+    h = harness("servo", _ibvs_params(output="joint_velocity", image_period_s=0.04, image_wait_s=1.0))
+    h.peer.info_pub.publish(_info())
+    assert wait_for(lambda: h.node.intrinsics is not None)
+    q = np.array([0.4, 0.9, 0.1, 0.3])
+    uv = S_STAR_PX + 5.0
+    h.peer.state_pub.publish(_state(q, 0.04))
+    assert not wait_for(lambda: len(h.peer.commands) > 0, QUIET_S), "answered before its image's features"
+    h.peer.feat_pub.publish(_features(uv, 0.04))
+    assert wait_for(lambda: len(h.peer.commands) == 1)
+    assert h.peer.commands[0].header.stamp == rosutil.s_to_stamp(0.04)
+    assert np.any(h.peer.commands[0].velocity)
+    h.peer.state_pub.publish(_state(q, 0.06))  # between images: at once, with the latest features
+    assert wait_for(lambda: len(h.peer.commands) == 2)
+    np.testing.assert_allclose(h.peer.commands[1].velocity, h.peer.commands[0].velocity, atol=EXACT)
+    h.peer.state_pub.publish(_state(q, 0.08))  # its image never comes: zero after image_wait_s
+    assert wait_for(lambda: len(h.peer.commands) == 3)
+    assert not np.any(h.peer.commands[2].velocity)
+    assert wait_for(lambda: h.peer.diag_says("visual_servo", "no features for the image of t = 0.080 s"))
 
 
 def test_servo_refuses_bad_parameters() -> None:
