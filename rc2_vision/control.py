@@ -197,3 +197,25 @@ def converged(e: ArrayLike, threshold: float = 5e-5) -> bool:
     """The usual stop of a servo loop: ||e||^2 < threshold."""
     v = np.asarray(e, dtype=float)
     return float(v @ v) < threshold
+
+
+def task_sequencing(J1: ArrayLike, e1: ArrayLike, k1: float, J2: ArrayLike, e2: ArrayLike, k2: float) -> FloatArray:
+    """Two prioritised visual tasks (002 §19.2.1, eqs. (172)-(173)).
+
+    u = J1^# k1 e1 + (I - J1^# J1) J2^T k2 e2, with e_i = s_i* - s_i and s_i_dot = J_i u: the first task
+    is regulated (e1_dot = -k1 e1 when J1 has full row rank) and the second only through motions that
+    leave the first unchanged, along its gradient (so ||e2|| never grows through the second term).
+
+    Args:
+        J1, J2: task Jacobians (m1 x n, m2 x n) (interaction matrices, or image Jacobians L J_c(q)).
+        e1, e2: task errors s* - s.
+        k1, k2: gains > 0.
+    """
+    A = np.asarray(J1, dtype=float)
+    B = np.asarray(J2, dtype=float)
+    if not (k1 > 0 and k2 > 0):
+        raise ValueError(f"gains must be > 0, got k1={k1}, k2={k2}")
+    A_pinv = np.linalg.pinv(A)
+    N1 = np.eye(A.shape[1]) - A_pinv @ A
+    out: FloatArray = A_pinv @ (k1 * np.asarray(e1, dtype=float)) + N1 @ (B.T @ (k2 * np.asarray(e2, dtype=float)))
+    return out

@@ -21,8 +21,14 @@ import pytest
 from rc2_control.model import RobotModel
 from rc2_sim.camera import pose_matrix
 from rc2_vision.camera_model import pose4, project_normalized, transform_points
-from rc2_vision.control import IBVS, PBVS, PDGravity, converged, integrate_pose, pbvs_error
-from rc2_vision.interaction import camera_jacobian, image_jacobian, points_matrix
+from rc2_vision.control import IBVS, PBVS, PDGravity, converged, integrate_pose, pbvs_error, task_sequencing
+from rc2_vision.interaction import (
+    camera_jacobian,
+    centroid_area_features,
+    centroid_area_matrix,
+    image_jacobian,
+    points_matrix,
+)
 
 STOP = 5e-5  # ||e||^2 threshold (ViSP)
 # The brief's bound on the exponential decay of IBVS with L at the desired features; a 2 cm / 3 deg
@@ -199,3 +205,34 @@ def test_scara_pd_plus_gravity_visual_servoing_003_p10_6_p10_7(kind: str) -> Non
     assert e2 < STOP
     x_do = pose4_of(np.linalg.inv(SCARA.fk(q, "tool")) @ T_WO_SCARA)
     np.testing.assert_allclose(x_do, X_DO, atol=0.01)
+
+
+def test_task_sequencing_regulates_the_centroid_first_002_eqs_172_173() -> None:
+    """Task 1: the points' centroid; task 2: all points in the null space of task 1 (free-flying camera).
+
+    Oracles: e1_dot = -k1 e1 exactly (J1 has full row rank), so e1(t) = e1(0) exp(-k1 t); the null-space
+    term does not move task 1 (J1 N1 = 0); and task 2 still converges.
+    """
+    k1, k2, dt = 2.0, 20.0, 2e-3
+    s_star, _Z_star = _features(T_WORLD_CAMSTAR)
+    T = T_WORLD_CAMSTAR @ pose_matrix((0.06, -0.04, -0.05), (math.radians(4), math.radians(-3), math.radians(15)))
+    e1s, ts = [], []
+    for k in range(2500):  # 5 s
+        s, Z = _features(T)
+        xy = s.reshape(-1, 2)
+        J1 = centroid_area_matrix(xy, Z)[:2]
+        e1 = centroid_area_features(s_star.reshape(-1, 2))[:2] - centroid_area_features(xy)[:2]
+        J2 = points_matrix(xy, Z)
+        e2 = s_star - s
+        e1s.append(e1)
+        ts.append(k * dt)
+        u = task_sequencing(J1, e1, k1, J2, e2, k2)
+        N1_part = u - np.linalg.pinv(J1) @ (k1 * e1)
+        assert np.abs(J1 @ N1_part).max() < 1e-12  # the second task never moves the first
+        T = integrate_pose(T, u, dt)
+    e1s_a = np.array(e1s)
+    t = np.array(ts)
+    ideal = e1s_a[0] * np.exp(-k1 * t)[:, None]
+    # exact in continuous time; the 2 ms step of the law (held twist) leaves O(k1 dt) = 0.4 % per time constant
+    assert np.abs(e1s_a - ideal).max() < 0.01 * np.abs(e1s_a[0]).max()
+    assert converged(s_star - _features(T)[0], STOP)
