@@ -35,7 +35,7 @@ def _t(stamp: object) -> float:
     return stamp.sec + stamp.nanosec * 1e-9  # type: ignore[attr-defined]
 
 
-def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario) -> None:
+def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp_path) -> None:
     cfg = yaml.safe_load(SCENARIO.read_text())
     servo = next(n for n in cfg["nodes"] if n["name"] == "visual_servo")["parameters"]
     sim = next(n for n in cfg["nodes"] if n["name"] == "sim")["parameters"]
@@ -83,6 +83,16 @@ def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario) -> 
     _ns, pose = bag.messages("/vision/object_pose")[-1]
     p = pose.pose.position
     assert np.linalg.norm([p.x, p.y, p.z - GOAL_Z]) < GOAL_TOL_M
+
+    # the PNG plots of the feature paths and the error norm show exactly the recorded features
+    from rc2_bringup.vision_plots import plot_vision
+
+    size = (sim["camera"]["width"], sim["camera"]["height"])
+    pngs, t_plot, uv_plot = plot_vision(res.bag_dir, tmp_path / "plots", s_star, size)
+    assert [q.name for q in pngs] == ["feature_paths.png", "feature_error.png"]
+    assert all(q.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and q.stat().st_size > 10_000 for q in pngs)
+    np.testing.assert_array_equal(t_plot, stamps)
+    np.testing.assert_array_equal(uv_plot.reshape(len(feats), -1), np.array([f for _t0, f in feats]))
 
 
 # --- scara_pbvs ------------------------------------------------------------------------------------------
