@@ -159,3 +159,40 @@ def test_same_coloured_spheres_are_found_ordered_and_tracked() -> None:
     moved = uv + np.array([3.0, -2.0])
     np.testing.assert_array_equal(match_to_previous(uv, moved[[2, 0, 3, 1]]), moved)
     assert len(det.detect_many(rgb, 6)) == 4  # asks for more than there are: the ones found
+
+
+@pytest.mark.parametrize("kind", ["points", "segment"])
+def test_003_p10_4_p10_5_estimation_on_a_rendered_image(kind: str) -> None:
+    """The iterative estimator of 003 Problems 10.4/10.5 fed with disc centroids measured on a render.
+
+    The object (P1 red, P2 green, joined by the segment bar) is placed at the manual's relative pose
+    x_c,o = [-0.1, 0.1, 0.6, -pi/3] in the camera frame (object z along the optical axis: the
+    parallel-plane case of the problems); K_s = 160 I_4, T_s = 1 ms, x_hat(0) = [0, 0, 1, 0].
+    """
+    from rc2_vision.camera_model import pose4
+    from rc2_vision.interaction import segment_features
+    from rc2_vision.pose import IterativePoseEstimator, features_of_pose4
+
+    x_co = np.array([-0.1, 0.1, 0.6, -math.pi / 3])
+    T_world_obj = T_WORLD_CAM @ pose4(x_co)
+    # disc faces toward the camera: the target's +z must point at it, the object frame's z points away,
+    # so the target frame is the object frame turned by pi about x (P1 = origin, P2 on +x: unchanged)
+    T_world_target = T_world_obj @ np.diag([1.0, -1.0, -1.0, 1.0])
+    rpy = (math.atan2(T_world_target[2, 1], T_world_target[2, 2]), -math.asin(T_world_target[2, 0]),
+           math.atan2(T_world_target[1, 0], T_world_target[0, 0]))
+    target = PlanarTarget(position=tuple(T_world_target[:3, 3]), rpy=rpy, points=((0.0, 0.0), (0.1, 0.0)),
+                          disc_radius=0.01, plate_size=(0.0, 0.0), segment=(0, 1))
+    np.testing.assert_allclose(target.T_world_target, T_world_target, atol=1e-12)
+    uv = BlobDetector(colours_from_rgba(target.colours)).points(_render(target))
+    assert uv is not None
+    s = Intrinsics.from_K(CAM.K).to_normalized(uv)
+    P1P2 = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
+    # the discs face the camera squarely (no perspective bias): centroids within 0.1 px of the model
+    np.testing.assert_allclose(s.reshape(-1), features_of_pose4(x_co, P1P2, "points"), atol=0.1 / CAM.fx)
+    s_meas = s.reshape(-1) if kind == "points" else segment_features(s[0], s[1])
+    est = IterativePoseEstimator(P1P2, np.array([0.0, 0.0, 1.0, 0.0]), kind=kind, gain=160.0, dt=1e-3)
+    hist = est.run(s_meas, 30)
+    assert hist[30] < 0.01 * hist[0]
+    est.run(s_meas, 170)
+    assert np.linalg.norm(est.x_hat[:3] - x_co[:3]) < POSE_TOL_M
+    assert abs(est.x_hat[3] - x_co[3]) < POSE_TOL_RAD
