@@ -14,7 +14,11 @@ rendered for):
 - ``vision/object_pose`` (geometry_msgs/PoseStamped): pose of the target frame in the camera
   optical frame, from ``object_points`` (the discs' centres on the target's plane) by the
   homography + SVD/Procrustes of 003 S10.1, Gauss-Newton refinement and the discs' perspective-bias
-  correction. Not published while features are missing. Until the first CameraInfo has arrived the
+  correction (``pose_method: homography``), or by the iterative estimator with the inverse image
+  Jacobian of 003 Problems 10.4 / 10.5 (``iterative_points`` / ``iterative_segment``: the 4-DOF pose
+  [x, y, z, alpha] from the first two features, ``pose_iterations`` Euler steps of T_s with gain
+  K_s per image, warm-started from the previous image's estimate). Not published while features are
+  missing. Until the first CameraInfo has arrived the
   latest image waits for it (features and pose of one image always come together).
 
 Bad input (wrong encoding, data size that does not match width x height x 3, a CameraInfo K that
@@ -35,11 +39,13 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from rc2_core import rosutil
 from rc2_core.params import param
-from rc2_vision.camera_model import Intrinsics
+from rc2_vision.camera_model import Intrinsics, pose4
 from rc2_vision.features import DEFAULT_COLOURS, Blob, BlobDetector, match_to_previous, order_by_angle
-from rc2_vision.pose import pose_from_discs
+from rc2_vision.interaction import segment_features
+from rc2_vision.pose import IterativePoseEstimator, pose_from_discs
 
 ENCODINGS = ("rgb8", "bgr8")
+POSE_METHODS = ("homography", "iterative_points", "iterative_segment")
 
 
 @dataclass(frozen=True)
@@ -60,6 +66,16 @@ class FeatureExtractorParams:
     blobs_per_colour: int = param(1, "1: one blob per colour, in colour order; n > 1: n blobs of the single "
                                   "colour given, first ordered by angle about their centroid (counter-clockwise "
                                   "from +u), then tracked frame to frame", low=1, high=8)
+    pose_method: str = param("homography", "homography (analytic, 003 S10.1, n >= 4 coplanar points) or "
+                             "iterative_points / iterative_segment (003 P10.4 / P10.5: the 4-DOF pose [x, y, z, "
+                             "alpha] of the object, its z along the optical axis, from the first two features)",
+                             choices=POSE_METHODS)
+    pose_gain: float = param(160.0, "iterative: K_s [1/s]", low=1e-6)
+    pose_dt: float = param(1e-3, "iterative: T_s [s] (K_s T_s < 2)", low=1e-9)
+    pose_iterations: int = param(30, "iterative: steps per image (warm-started from the previous image)",
+                                 low=1, high=100000)
+    pose_initial: tuple[float, ...] = param((0.0, 0.0, 1.0, 0.0), "iterative: x_hat(0) = [x, y, z, alpha] for the "
+                                            "first image [m, rad]")
     disc_radius: float = param(0.012, "disc radius for the perspective-bias correction (0 = none) [m]",
                                low=0.0, high=10.0)
 
@@ -85,9 +101,17 @@ class FeatureExtractorNode(Node):
                 if len(p.object_points) != 2 * self.n:
                     raise ValueError(f"object_points: need {2 * self.n} values (x, y per feature), "
                                      f"got {len(p.object_points)}")
-                if self.n < 4:
-                    raise ValueError("object_points: the pose needs at least 4 features")
+                if self.n < 4 and p.pose_method == "homography":
+                    raise ValueError("object_points: the homography pose needs at least 4 features")
                 self.object_xy = np.asarray(p.object_points, dtype=float).reshape(-1, 2)
+            self.estimator: IterativePoseEstimator | None = None
+            if p.pose_method != "homography" and self.object_xy is not None:
+                if len(p.pose_initial) != 4:
+                    raise ValueError(f"pose_initial: need 4 values, got {len(p.pose_initial)}")
+                P = np.column_stack([self.object_xy[:2], np.zeros(2)])
+                self.estimator = IterativePoseEstimator(P, np.asarray(p.pose_initial, dtype=float),
+                                                        kind=p.pose_method.removeprefix("iterative_"),
+                                                        gain=p.pose_gain, dt=p.pose_dt)
         except ValueError as exc:
             raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
         self.log = self.get_logger()  # type: ignore[no-untyped-call]
@@ -171,7 +195,14 @@ class FeatureExtractorNode(Node):
     def publish_pose(self, msg: Image, uv: np.ndarray) -> None:
         assert self.object_xy is not None and self.intrinsics is not None
         try:
-            T = pose_from_discs(self.object_xy, self.intrinsics.to_normalized(uv), self.p.disc_radius)
+            xy = self.intrinsics.to_normalized(uv)
+            if self.estimator is None:
+                T = pose_from_discs(self.object_xy, xy, self.p.disc_radius)
+            else:
+                s = xy[:2].reshape(-1) if self.estimator.kind == "points" else segment_features(xy[0], xy[1])
+                for _ in range(self.p.pose_iterations):
+                    self.estimator.step(s)
+                T = pose4(self.estimator.x_hat)
         except (ValueError, np.linalg.LinAlgError) as exc:
             self.reject("pose", f"pose estimation failed: {exc}", rosutil.stamp_to_s(msg.header.stamp))
             return

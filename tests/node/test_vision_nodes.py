@@ -26,7 +26,7 @@ from rc2_core.robots import load_robot_spec
 from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.physics import Simulation
 from rc2_sim.targets import PlanarTarget
-from rc2_vision.camera_model import Intrinsics
+from rc2_vision.camera_model import Intrinsics, pose4
 from rc2_vision.control import IBVS
 from rc2_vision.features import BlobDetector, colours_from_rgba
 from rc2_vision.interaction import camera_jacobian
@@ -160,6 +160,26 @@ def test_extractor_publishes_ordered_pixel_features_and_the_pose_with_the_image_
                   [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                   [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
     assert rotation_angle(R, T_true[:3, :3]) < POSE_TOL_RAD
+
+
+@pytest.mark.parametrize("method", ["iterative_points", "iterative_segment"])
+def test_extractor_iterative_pose_003_p10_4_p10_5(harness: Callable[..., Harness], method: str) -> None:
+    """The manual's relative pose x_c,o = [-0.1, 0.1, 0.6, -pi/3] from a rendered P1 P2 (K_s = 160, T_s = 1 ms)."""
+    x_co = np.array([-0.1, 0.1, 0.6, -math.pi / 3])
+    T_wt = T_WORLD_CAM @ pose4(x_co) @ np.diag([1.0, -1.0, -1.0, 1.0])  # disc faces toward the camera
+    rpy = (math.atan2(T_wt[2, 1], T_wt[2, 2]), -math.asin(T_wt[2, 0]), math.atan2(T_wt[1, 0], T_wt[0, 0]))
+    target = PlanarTarget(position=tuple(T_wt[:3, 3]), rpy=rpy, points=((0.0, 0.0), (0.1, 0.0)), disc_radius=0.01,
+                          plate_size=(0.0, 0.0), segment=(0, 1))
+    h = harness("extractor", {"colours": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0], "object_points": [0.0, 0.0, 0.1, 0.0],
+                              "pose_method": method, "pose_iterations": 200})
+    h.peer.info_pub.publish(_info())
+    assert wait_for(lambda: h.node.intrinsics is not None)
+    h.peer.image_pub.publish(_image(_render(target), 0.5))
+    assert wait_for(lambda: len(h.peer.poses) == 1)
+    p, o = h.peer.poses[0].pose.position, h.peer.poses[0].pose.orientation
+    assert np.linalg.norm([p.x - x_co[0], p.y - x_co[1], p.z - x_co[2]]) < POSE_TOL_M
+    assert abs(2 * math.atan2(o.z, o.w) - x_co[3]) < POSE_TOL_RAD  # a rotation about z only
+    assert abs(o.x) < 1e-12 and abs(o.y) < 1e-12
 
 
 def test_extractor_rejects_bad_images_and_reports_lost_features(harness: Callable[..., Harness]) -> None:
