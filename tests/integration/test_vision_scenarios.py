@@ -126,3 +126,38 @@ def test_scara_pbvs_moves_the_camera_on_a_straight_line(run_scenario) -> None:
     assert PBVS_DECAY_BAND[0] < ratio.min() and ratio.max() < PBVS_DECAY_BAND[1], ratio
     diag = [s.message for _ns, m in res.bag.messages("/diagnostics") for s in m.status if s.name == "visual_servo"]
     assert "hold: converged" in diag
+
+
+# --- scara_pose_estimation ------------------------------------------------------------------------------
+X_CO = np.array([-0.1, 0.1, 0.6, -math.pi / 3])  # 003 P10.4-10.5: the estimated relative pose
+POSE_TOL_M, POSE_TOL_RAD = 1e-3, math.radians(0.1)  # measured 0.07 mm, 0.04 deg (640x480 sphere centroids)
+
+
+def test_scara_pose_estimation_003_p10_4(run_scenario) -> None:
+    """Pose of P1 P2 by the inverse-image-Jacobian estimator on rendered images (K_s = 160, T_s = 1 ms).
+
+    Oracle for the first image: the same 30 steps from x_hat(0) on the model's exact features (the
+    estimator is deterministic; the image adds < 0.1 px); after warm starts: the manual's x_c,o.
+    """
+    from rc2_vision.pose import IterativePoseEstimator, features_of_pose4
+
+    res = run_scenario("scara_pose_estimation")
+    assert res.returncode == 0, res.stdout
+    js = res.bag.joint_states("/joint_states")
+    assert np.abs(js.position - js.position[0]).max() < 1e-9  # exact gravity compensation: the camera is still
+    poses = res.bag.messages("/vision/object_pose")
+    assert len(poses) >= 20
+
+    def x_of(m: object) -> np.ndarray:
+        p, o = m.pose.position, m.pose.orientation  # type: ignore[attr-defined]
+        return np.array([p.x, p.y, p.z, 2 * math.atan2(o.z, o.w)])
+
+    P = np.array([[0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])  # P2 first, as in the scenario
+    est = IterativePoseEstimator(P, np.array([0.0, 0.0, 1.0, 0.0]), gain=160.0, dt=1e-3)
+    est.run(features_of_pose4(X_CO, P), 30)
+    first = x_of(poses[0][1])
+    np.testing.assert_allclose(first, est.x_hat, atol=1e-3)  # ~1.5 mm left after 30 steps, matched to 1 mm
+    assert np.linalg.norm(first - X_CO) > 5e-4  # ... and genuinely not converged yet
+    last = x_of(poses[-1][1])
+    assert np.linalg.norm(last[:3] - X_CO[:3]) < POSE_TOL_M
+    assert abs(last[3] - X_CO[3]) < POSE_TOL_RAD
