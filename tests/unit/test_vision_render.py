@@ -196,3 +196,23 @@ def test_003_p10_4_p10_5_estimation_on_a_rendered_image(kind: str) -> None:
     est.run(s_meas, 170)
     assert np.linalg.norm(est.x_hat[:3] - x_co[:3]) < POSE_TOL_M
     assert abs(est.x_hat[3] - x_co[3]) < POSE_TOL_RAD
+
+
+def test_target_moves_with_set_pose_and_refuses_bad_parameters() -> None:
+    """A moved target renders at its new pose (oracle: the pinhole model at the new pose)."""
+    target = _target((0.1, 0.0, 0.2))
+    det = BlobDetector(colours_from_rgba(target.colours))
+    T_new = pose_matrix((1.95, -0.03, 0.05), (-0.1, 0.15, -0.6))
+    with Simulation(load_robot_spec("pendulum").urdf_path, targets=[target]) as sim:
+        sim.reset(np.array([-math.pi / 2]), np.zeros(1))
+        sim.target_bodies[0].set_pose(T_new)
+        rgb, _ = sim.render(CAM, T_WORLD_CAM)
+        world = sim.target_bodies[0].world_points()
+    np.testing.assert_allclose(world, target.world_points(T_new))
+    uv = det.points(rgb)
+    assert uv is not None
+    assert np.abs(uv - CAM.project_world(T_WORLD_CAM, world)).max() < PROJECTION_TOL_PX
+    for bad in ({"points": ()}, {"disc_radius": 0.0}, {"segment": (0, 0)}, {"segment": (0, 9)},
+                {"position": (0.0, math.nan, 0.0)}, {"points": tuple((0.0, float(i)) for i in range(7))}):
+        with pytest.raises(ValueError):
+            PlanarTarget(**bad)  # type: ignore[arg-type]
