@@ -35,14 +35,14 @@ def _t(stamp: object) -> float:
     return stamp.sec + stamp.nanosec * 1e-9  # type: ignore[attr-defined]
 
 
-def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp_path) -> None:
-    cfg = yaml.safe_load(SCENARIO.read_text())
+def _check_ibvs(res, scenario: str, band: tuple[float, float]) -> tuple[np.ndarray, list, np.ndarray, dict]:
+    """Assertions shared by the IBVS scenarios; returns (stamps, feature sets, s*, sim parameters)."""
+    cfg = yaml.safe_load((SCENARIO.parent / f"{scenario}.yaml").read_text())
     servo = next(n for n in cfg["nodes"] if n["name"] == "visual_servo")["parameters"]
     sim = next(n for n in cfg["nodes"] if n["name"] == "sim")["parameters"]
     lam = servo["gain"]
     fx, fy = sim["camera"]["fx"], sim["camera"]["fy"]
     s_star = np.array(servo["desired_features"], dtype=float)
-    res = run_scenario("scara_ibvs")
     assert res.returncode == 0, res.stdout
     bag = res.bag
 
@@ -71,10 +71,17 @@ def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp
     assert stop is not None, f"never converged: final ||e||^2 = {e[-1] ** 2}"
     ideal = e[0] * np.exp(-lam * (stamps - t0))
     ratio = e[:stop] / ideal[:stop]
-    assert DECAY_BAND[0] < ratio.min() and ratio.max() < DECAY_BAND[1], ratio
+    assert band[0] < ratio.min() and ratio.max() < band[1], ratio
     t_ideal = math.log(e[0] ** 2 / STOP) / (2 * lam)
     assert stamps[stop] - t0 == pytest.approx(t_ideal, rel=STOP_TIME_REL)
+    return stamps, feats, s_star, sim
 
+
+def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp_path) -> None:
+    res = run_scenario("scara_ibvs")
+    stamps, feats, s_star, sim = _check_ibvs(res, "scara_ibvs", DECAY_BAND)
+    bag = res.bag
+    js = bag.joint_states("/joint_states")
     # the camera (tool frame) ends at the scenario's goal
     T = RobotModel.from_robot("scara").fk(js.position[-1], "tool")
     assert np.linalg.norm(T[:2, 3] - GOAL_XY) < GOAL_TOL_M
@@ -93,6 +100,28 @@ def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp
     assert all(q.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and q.stat().st_size > 10_000 for q in pngs)
     np.testing.assert_array_equal(t_plot, stamps)
     np.testing.assert_array_equal(uv_plot.reshape(len(feats), -1), np.array([f for _t0, f in feats]))
+
+
+# --- iiwa7_ibvs -------------------------------------------------------------------------------------------
+# Measured ratio to the ideal exponential 1.00-1.10 (a little slower: the 6-DOF camera motion leaves the
+# linear regime more than scara's 4-DOF one); the band leaves 15 % above that.
+IIWA_DECAY_BAND = (0.8, 1.25)
+IIWA_Q_GOAL = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.15, 0.0])
+IIWA_GOAL_RAD = math.radians(1.0)  # measured 0.08 deg at the stop
+
+
+def test_iiwa7_ibvs_full_6dof_camera_motion(run_scenario) -> None:
+    from rc2_vision.pose import rotation_angle
+
+    res = run_scenario("iiwa7_ibvs")
+    _check_ibvs(res, "iiwa7_ibvs", IIWA_DECAY_BAND)
+    js = res.bag.joint_states("/joint_states")
+    model = RobotModel.from_robot("iiwa7")
+    T0, T, Tg = (model.fk(q, "tool") for q in (js.position[0], js.position[-1], IIWA_Q_GOAL))
+    assert np.linalg.norm(T0[:3, 3] - Tg[:3, 3]) > 0.1 and rotation_angle(T0[:3, :3], Tg[:3, :3]) > math.radians(5)
+    # four coplanar points fix the camera pose: the camera ends where q* put it (not necessarily at q*)
+    assert np.linalg.norm(T[:3, 3] - Tg[:3, 3]) < GOAL_TOL_M
+    assert rotation_angle(T[:3, :3], Tg[:3, :3]) < IIWA_GOAL_RAD
 
 
 # --- scara_pbvs ------------------------------------------------------------------------------------------
