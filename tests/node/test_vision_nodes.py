@@ -27,7 +27,7 @@ from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.physics import Simulation
 from rc2_sim.targets import PlanarTarget
 from rc2_vision.camera_model import Intrinsics, pose4
-from rc2_vision.control import IBVS
+from rc2_vision.control import IBVS, PBVS
 from rc2_vision.features import BlobDetector, colours_from_rgba
 from rc2_vision.interaction import camera_jacobian
 from rc2_vision.nodes.feature_extractor_node import FeatureExtractorNode
@@ -119,7 +119,8 @@ class Harness(PrivateRos):
         self.peer = self.add(peer)
         self.start()
         pubs = ([self.peer.image_pub, self.peer.info_pub, self.node.features_pub, self.node.pose_pub]
-                if kind == "extractor" else [self.peer.feat_pub, self.peer.info_pub, self.node.twist_pub])
+                if kind == "extractor" else [self.peer.feat_pub, self.peer.info_pub, self.peer.pose_pub,
+                                             self.node.twist_pub])
         if kind == "servo" and params.get("output") == "joint_velocity":
             pubs += [self.peer.state_pub, self.node.cmd_pub]
         assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in [*pubs, self.node.diag._pub])), \
@@ -327,6 +328,38 @@ def test_servo_waits_for_the_features_of_an_image_state(harness: Callable[..., H
     assert wait_for(lambda: len(h.peer.commands) == 3)
     assert not np.any(h.peer.commands[2].velocity)
     assert wait_for(lambda: h.peer.diag_says("visual_servo", "no features for the image of t = 0.080 s"))
+
+
+def _pose_msg(T: np.ndarray, t: float) -> PoseStamped:
+    from rc2_vision.nodes.feature_extractor_node import quaternion_xyzw
+
+    msg = PoseStamped()
+    msg.header.stamp, msg.header.frame_id = rosutil.s_to_stamp(t), "camera_optical"
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in T[:3, 3])
+    q = quaternion_xyzw(T[:3, :3])
+    msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = q
+    return msg
+
+
+def test_servo_pbvs_twist_from_the_pose_and_rejects_a_bad_pose(harness: Callable[..., Harness]) -> None:
+    h = harness("servo", {"law": "pbvs", "gain": 0.7, "desired_pose_xyz": [0.0, 0.0, 0.6],
+                          "desired_pose_rpy": [math.pi, 0.0, 0.0], "max_linear": 10.0, "max_angular": 10.0})
+    assert wait_for(lambda: h.peer.pose_pub.get_subscription_count() >= 1)
+    T = pose_matrix((0.05, -0.03, 0.7), (math.pi - 0.1, 0.05, 0.4))
+    h.peer.pose_pub.publish(_pose_msg(T, 0.2))
+    assert wait_for(lambda: len(h.peer.twists) == 1)
+    expected = PBVS(0.7).camera_twist(T, pose_matrix((0.0, 0.0, 0.6), (math.pi, 0.0, 0.0)))
+    np.testing.assert_allclose(_twist(h.peer.twists[0]), expected, atol=1e-7)  # float64 quaternion round trip
+    assert h.peer.twists[0].header.stamp == rosutil.s_to_stamp(0.2)
+    bad = _pose_msg(T, 0.3)
+    bad.pose.position.x = float("nan")
+    h.peer.pose_pub.publish(bad)
+    assert wait_for(lambda: h.peer.diag_says("visual_servo", "rejected input: pose"))
+    assert len(h.peer.twists) == 1  # nothing computed from it
+    h.peer.pose_pub.publish(_pose_msg(pose_matrix((0.0, 0.0, 0.6 + 1e-4), (math.pi, 0.0, 0.0)), 0.4))
+    assert wait_for(lambda: len(h.peer.twists) == 2)
+    assert not np.any(_twist(h.peer.twists[1]))
+    assert wait_for(lambda: h.peer.diag_says("visual_servo", "hold: converged"))
 
 
 def test_servo_refuses_bad_parameters() -> None:
