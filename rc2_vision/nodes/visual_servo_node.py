@@ -5,7 +5,7 @@ Thin wrapper around :class:`rc2_vision.control.IBVS` / :class:`rc2_vision.contro
 Topics in: ``vision/features`` (PolygonStamped, pixels, from feature_extractor), ``camera/camera_info``
 (intrinsics: pixels -> normalised coordinates), ``vision/object_pose`` (PoseStamped, object in the
 camera optical frame: PBVS, and the current depths of IBVS when ``object_points`` is set),
-``joint_states`` (``output: joint_velocity`` only).
+``joint_states`` (``output: joint_velocity`` or ``joint_torque``).
 
 Topics out:
 
@@ -16,6 +16,9 @@ Topics out:
   joint state, with that state's stamp (lockstep): qd = -lambda (L J_c(q))^+ e (IBVS, through the
   image Jacobian of 002 eq. (170)) or J_c(q)^+ v_c (PBVS), J_c the Jacobian of the camera frame
   (``camera_frame`` + ``camera_xyz``/``camera_rpy``); scaled down uniformly to the URDF velocity limits.
+  ``output: joint_torque``: ``effort`` = g(q) + J^T (K_p e - K_d J qd) (PD + gravity, 003 P10.6-10.7)
+  with e = s* - s and J = L J_c (IBVS) or e = -[R^T t; theta u] and J = J_c (PBVS), clamped to the URDF
+  effort limits; holding is g(q) - hold_damping qd.
 
 Zero velocity ("hold") whenever the law cannot act, with /diagnostics saying why: no CameraInfo,
 features lost (an empty polygon) or of the wrong count, features or pose older than
@@ -41,11 +44,11 @@ from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_sim.camera import pose_matrix
 from rc2_vision.camera_model import Intrinsics, transform_points
-from rc2_vision.control import IBVS, IBVS_MODES, PBVS, pbvs_error
+from rc2_vision.control import IBVS, IBVS_MODES, PBVS, PDGravity, pbvs_error
 from rc2_vision.interaction import camera_jacobian
 
 LAWS = ("ibvs", "pbvs")
-OUTPUTS = ("camera_twist", "joint_velocity")
+OUTPUTS = ("camera_twist", "joint_velocity", "joint_torque")
 
 
 @dataclass(frozen=True)
@@ -53,8 +56,13 @@ class VisualServoParams:
     """Parameters of the visual_servo node."""
 
     law: str = param("ibvs", "ibvs (features) or pbvs (object pose)", choices=LAWS)
-    output: str = param("camera_twist", "camera_twist (vision/camera_twist only) or joint_velocity "
-                        "(also joint_commands through the arm's Jacobian)", choices=OUTPUTS)
+    output: str = param("camera_twist", "camera_twist (vision/camera_twist only), joint_velocity (also "
+                        "joint_commands velocities through the arm's Jacobian) or joint_torque (joint_commands "
+                        "efforts: PD + gravity on the visual error, 003 P10.6-10.7)", choices=OUTPUTS)
+    pd_kp: float = param(1.0, "joint_torque: K_p on the visual error (IBVS: normalised features; PBVS: "
+                         "[m, rad])", low=0.0)
+    pd_kd: float = param(1.0, "joint_torque: K_d on the error rate J qd", low=0.0)
+    hold_damping: float = param(1.0, "joint_torque: hold = g(q) - hold_damping qd [N m s/rad]", low=0.0)
     interaction: str = param("desired", "IBVS: L at the current features, the desired ones or their mean",
                              choices=IBVS_MODES)
     gain: float = param(1.0, "lambda [1/s]", low=1e-6, high=1e4)
@@ -79,8 +87,8 @@ class VisualServoParams:
                                 "zero velocity [s]", low=0.01, high=60.0)
     max_linear: float = param(0.5, "camera twist bound |v| (scaled down uniformly beyond) [m/s]", low=1e-6)
     max_angular: float = param(1.0, "camera twist bound |omega| [rad/s]", low=1e-6)
-    robot: str = param("scara", "robot (output joint_velocity)")
-    camera_frame: str = param("tool", "model frame carrying the camera (output joint_velocity)")
+    robot: str = param("scara", "robot (joint outputs)")
+    camera_frame: str = param("tool", "model frame carrying the camera (joint outputs)")
     camera_xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame position in camera_frame [m]")
     camera_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame roll-pitch-yaw in camera_frame [rad]")
 
@@ -120,7 +128,7 @@ class VisualServoNode(Node):
         self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, 10)
         self.create_subscription(PolygonStamped, "vision/features", self.on_features, 10)
         self.create_subscription(PoseStamped, "vision/object_pose", self.on_pose, 10)
-        if self.p.output == "joint_velocity":
+        if self.p.output != "camera_twist":
             self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.STATE_QOS)
             self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
             self.cmd = JointState()
@@ -153,10 +161,12 @@ class VisualServoNode(Node):
         self.T_camstar_obj = pose_matrix(_finite3(p.desired_pose_xyz, "desired_pose_xyz"),
                                          _finite3(p.desired_pose_rpy, "desired_pose_rpy"))
         self.T_frame_cam = pose_matrix(_finite3(p.camera_xyz, "camera_xyz"), _finite3(p.camera_rpy, "camera_rpy"))
-        if p.output == "joint_velocity":
+        self.pd = PDGravity(max(p.pd_kp, 1e-12), max(p.pd_kd, 1e-12))
+        if p.output != "camera_twist":
             self.model = RobotModel.from_robot(p.robot)
             self.model.frame_id(p.camera_frame)  # raises naming the known frames
             self.vlim = np.asarray(self.model.velocity_limit, dtype=float)
+            self.tau_lim = np.asarray(self.model.effort_limit, dtype=float)
 
     # ------------------------------------------------------------------ input
     def reject(self, key: str, text: str, t_s: float) -> None:
@@ -326,22 +336,77 @@ class VisualServoNode(Node):
             self.answer(msg)
 
     def answer_pending(self, t_image: float) -> None:
-        if self.p.output == "joint_velocity" and self.pending is not None \
+        if self.p.output != "camera_twist" and self.pending is not None \
                 and abs(rosutil.stamp_to_s(self.pending.header.stamp) - t_image) < 1e-7:
             msg, self.pending = self.pending, None
             self.answer(msg)
 
     def answer(self, msg: JointState) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
-        qd = np.zeros(self.model.nv)
+        u = np.zeros(self.model.nv)
         try:
             q = self.joint_positions(msg)
-            qd = self.joint_velocity(q, t)
+            if self.p.output == "joint_velocity":
+                u = self.joint_velocity(q, t)
+            else:
+                qd = self.joint_velocities(msg)
+                u = self.joint_torque(q, qd, t)
         except ValueError as exc:
-            self.reject("joint_states", f"joint_states: {exc}", t)
+            self.reject("joint_states", f"joint_states: {exc}", t)  # answered with zero velocity / torque
         self.cmd.header.stamp = msg.header.stamp
-        self.cmd.velocity = [float(v) for v in qd]
+        if self.p.output == "joint_velocity":
+            self.cmd.velocity = [float(v) for v in u]
+        else:
+            self.cmd.effort = [float(v) for v in u]
         self.cmd_pub.publish(self.cmd)
+
+    def joint_velocities(self, msg: JointState) -> np.ndarray:
+        names = list(msg.name)
+        if len(msg.velocity) != len(names):
+            raise ValueError(f"need velocities of {self.model.joint_names}, got {len(msg.velocity)}")
+        qd = np.array([msg.velocity[names.index(j)] for j in self.model.joint_names], dtype=float)
+        if not np.all(np.isfinite(qd)):
+            raise ValueError("non-finite velocities")
+        return qd
+
+    def usable(self, t: float) -> bool:
+        """Whether fresh features (IBVS) or a fresh pose (PBVS) are there to act on (else: hold, reported)."""
+        stamp_t = self.s_t if self.p.law == "ibvs" else self.pose_t
+        if stamp_t is None or self.twist_t is None:
+            self.hold("no features yet" if self.p.law == "ibvs" else "no pose yet", t)
+            return False
+        if self.p.law == "ibvs" and self.lost:
+            return False
+        if t - stamp_t > self.p.feature_timeout_s:
+            self.hold(f"features older than {self.p.feature_timeout_s} s", t)
+            return False
+        return bool(np.any(self.twist))  # zero: converged or holding for a reason already reported
+
+    def joint_torque(self, q: np.ndarray, qd: np.ndarray, t: float) -> np.ndarray:
+        """tau = g(q) + J^T (K_p e - K_d J qd) (003 P10.6-10.7); hold: g(q) - hold_damping qd; clamped."""
+        g = self.model.gravity(q)
+        tau = g - self.p.hold_damping * qd
+        if self.usable(t):
+            Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame),
+                                 self.model.fk(q, self.p.camera_frame), self.T_frame_cam)
+            try:
+                if self.p.law == "ibvs":
+                    assert self.s is not None
+                    L = self.ibvs.interaction(self.s, self.current_depths(t), self.s_star_n, self.Z_star)
+                    J, e = L @ Jc, (self.s_star_n - self.s).reshape(-1)
+                else:
+                    assert self.T_cam_obj is not None
+                    T = self.T_camstar_obj @ np.linalg.inv(self.T_cam_obj)
+                    tr, tu = pbvs_error(self.T_cam_obj, self.T_camstar_obj)
+                    J, e = Jc, -np.concatenate([T[:3, :3].T @ tr, tu])
+                tau_pd = self.pd.torque(e, J, qd, g)
+                if np.all(np.isfinite(tau_pd)):
+                    tau = tau_pd
+                else:
+                    self.hold("non-finite torque", t)
+            except (ValueError, np.linalg.LinAlgError) as exc:
+                self.hold(f"Jacobian: {exc}", t)
+        return np.clip(tau, -self.tau_lim, self.tau_lim)
 
     def joint_positions(self, msg: JointState) -> np.ndarray:
         names = list(msg.name)
@@ -354,16 +419,7 @@ class VisualServoNode(Node):
 
     def joint_velocity(self, q: np.ndarray, t: float) -> np.ndarray:
         zero = np.zeros(self.model.nv)
-        stamp_t = self.s_t if self.p.law == "ibvs" else self.pose_t
-        if stamp_t is None or self.twist_t is None:
-            self.hold("no features yet" if self.p.law == "ibvs" else "no pose yet", t)
-            return zero
-        if self.p.law == "ibvs" and self.lost:
-            return zero
-        if t - stamp_t > self.p.feature_timeout_s:
-            self.hold(f"features older than {self.p.feature_timeout_s} s", t)
-            return zero
-        if not np.any(self.twist):  # converged or holding for a reason already reported
+        if not self.usable(t):
             return zero
         Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame), self.model.fk(q, self.p.camera_frame),
                              self.T_frame_cam)

@@ -121,7 +121,7 @@ class Harness(PrivateRos):
         pubs = ([self.peer.image_pub, self.peer.info_pub, self.node.features_pub, self.node.pose_pub]
                 if kind == "extractor" else [self.peer.feat_pub, self.peer.info_pub, self.peer.pose_pub,
                                              self.node.twist_pub])
-        if kind == "servo" and params.get("output") == "joint_velocity":
+        if kind == "servo" and params.get("output") in ("joint_velocity", "joint_torque"):
             pubs += [self.peer.state_pub, self.node.cmd_pub]
         assert wait_for(lambda: all(p.get_subscription_count() >= 1 for p in [*pubs, self.node.diag._pub])), \
             "graph not ready"
@@ -306,6 +306,40 @@ def test_servo_joint_velocity_through_the_scara_jacobian_answers_each_state(
     assert wait_for(lambda: len(h.peer.commands) == 4)
     assert not np.any(h.peer.commands[3].velocity)
     assert wait_for(lambda: h.peer.diag_says("visual_servo", "rejected input: joint_states"))
+
+
+def test_servo_joint_torque_is_pd_plus_gravity_and_holds_with_gravity(harness: Callable[..., Harness]) -> None:
+    h = harness("servo", _ibvs_params(output="joint_torque", pd_kp=300.0, pd_kd=40.0, hold_damping=5.0,
+                                      interaction="current"))
+    h.peer.info_pub.publish(_info())
+    assert wait_for(lambda: h.node.intrinsics is not None)
+    uv = S_STAR_PX + np.array([[5.0, -3.0], [4.0, -2.0], [6.0, -1.0], [5.0, -4.0]])
+    h.peer.feat_pub.publish(_features(uv, 0.002))
+    assert wait_for(lambda: len(h.peer.twists) == 1)
+    q, qd = np.array([0.4, 0.9, 0.1, 0.3]), np.array([0.1, -0.2, 0.05, 0.3])
+    msg = _state(q, 0.004)
+    msg.velocity = qd.tolist()
+    h.peer.state_pub.publish(msg)
+    assert wait_for(lambda: len(h.peer.commands) == 1)
+    model = RobotModel.from_robot("scara")
+    K = Intrinsics.from_K(CAM.K)
+    s = K.to_normalized(uv.astype(np.float32).astype(float))
+    Jc = camera_jacobian(model.jacobian(q, "tool"), model.fk(q, "tool"), np.eye(4))
+    from rc2_vision.control import PDGravity
+    from rc2_vision.interaction import points_matrix
+
+    J = points_matrix(s, [Z_STAR] * 4) @ Jc
+    tau = PDGravity(300.0, 40.0).torque((K.to_normalized(S_STAR_PX) - s).reshape(-1), J, qd, model.gravity(q))
+    np.testing.assert_allclose(h.peer.commands[0].effort, np.clip(tau, -model.effort_limit, model.effort_limit),
+                               atol=EXACT)
+    assert h.peer.commands[0].header.stamp == rosutil.s_to_stamp(0.004)
+    h.peer.feat_pub.publish(_features(np.zeros((0, 2)), 0.006))  # lost: hold with gravity and damping
+    assert wait_for(lambda: len(h.peer.twists) == 2)
+    msg = _state(q, 0.008)
+    msg.velocity = qd.tolist()
+    h.peer.state_pub.publish(msg)
+    assert wait_for(lambda: len(h.peer.commands) == 2)
+    np.testing.assert_allclose(h.peer.commands[1].effort, model.gravity(q) - 5.0 * qd, atol=EXACT)
 
 
 def test_servo_waits_for_the_features_of_an_image_state(harness: Callable[..., Harness]) -> None:
