@@ -10,7 +10,9 @@ Measured in one run (no ROS):
   iteration, stop at ||e|| < 0.5 px) solved by :class:`rc2_vision.control.IBVS` and, when the
   package is installed, by its ``IBVS`` class: iterations to converge, against the ideal count
   ln(||e0|| / 0.5) / -ln(1 - 0.08), time per iteration and the ratio, and the distance between the
-  two final camera poses.
+  two final camera poses;
+- the whole servo loop in lockstep (``rc2 launch scara_ibvs --no-record``: sim at 500 Hz, images at
+  25 Hz, feature_extractor and visual_servo answering every state): sim seconds per wall second.
 """
 
 from __future__ import annotations
@@ -121,10 +123,25 @@ def theirs(max_iter: int) -> dict[str, Any] | None:
     return {"iterations": it, "s_per_iter": dt / it, "T": np.array(camera.pose.A), "K": np.array(camera.K)}
 
 
+def bench_lockstep(scenario: str = "scara_ibvs") -> dict[str, float] | None:
+    """Run a vision scenario without recording; parse the launcher's real-time factor."""
+    import re
+    import subprocess
+
+    proc = subprocess.run([sys.executable, "-m", "rc2_bringup.cli", "launch", scenario, "--no-record"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    m = re.search(r"sim time ([\d.]+) s after ([\d.]+) s wall, ([\d.]+)x real time", proc.stdout + proc.stderr)
+    if proc.returncode != 0 or m is None:
+        sys.stdout.write(f"  lockstep run of {scenario} failed (exit {proc.returncode})\n")
+        return None
+    return {"sim_s": float(m.group(1)), "wall_s": float(m.group(2)), "rtf": float(m.group(3))}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="rc2 bench vision", description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--frames", type=int, default=30, help="frames per image size (median time)")
     ap.add_argument("--max-iter", type=int, default=500, help="IBVS iteration bound")
+    ap.add_argument("--no-lockstep", action="store_true", help="skip the lockstep scara_ibvs run (~15 s)")
     args = ap.parse_args(argv)
 
     sys.stdout.write("rc2 bench vision: rendered target, 4 discs (median per frame)\n")
@@ -147,6 +164,12 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.write(f"  machinevision-toolbox: {b['iterations']} iterations, {1e6 * b['s_per_iter']:.1f} "
                          f"us/iteration\n  time ratio (toolbox / rc2_vision): {b['s_per_iter'] / a['s_per_iter']:.1f}; "
                          f"final camera positions {1e3 * dp:.3f} mm apart\n")
+    if not args.no_lockstep:
+        lk = bench_lockstep()
+        if lk is not None:
+            sys.stdout.write(f"\nlockstep servo loop (scara_ibvs, 500 Hz states, 25 Hz images): {lk['sim_s']:.2f} "
+                             f"sim s in {lk['wall_s']:.2f} s wall after the first /clock, {lk['rtf']:.3f}x real "
+                             f"time, {500.0 * lk['rtf']:.0f} answered states per wall second\n")
     return 0
 
 
