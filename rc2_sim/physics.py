@@ -57,6 +57,7 @@ from rc2_sim.contact import (
     wrench_in_frame,
 )
 from rc2_sim.faults import ActuatorFault
+from rc2_sim.targets import PlanarTarget, TargetBodies
 
 COMMAND_MODES = ("torque", "velocity", "velocity_pd")
 SAFE_BEHAVIOURS = ("hold", "zero_torque", "brake")
@@ -245,6 +246,8 @@ class Simulation:
         environment: compliant environment (surfaces, robot contact points, contact model), see
             :mod:`rc2_sim.contact`; None = free space.
         ft_sensor: a force/torque sensor (:class:`rc2_sim.contact.ForceTorqueSensor`) or None.
+        targets: visual targets for the camera (``rc2_sim.targets``), movable with
+            ``target_bodies[i].set_pose``.
 
     Raises:
         ValueError: a bad argument (message says which and why).
@@ -266,6 +269,7 @@ class Simulation:
     fixed_base: bool = True
     environment: Environment | None = None
     ft_sensor: ForceTorqueSensor | None = None
+    targets: Sequence[PlanarTarget] = ()
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -326,6 +330,7 @@ class Simulation:
         self._contacts: list[Contact] = []
         self._contacts_k: int = -1
         self._setup_environment()
+        self.target_bodies: list[TargetBodies] = [TargetBodies(c, t) for t in self.targets]
         self._zero_n: Vec = np.zeros(self.n)
         self._friction_zero = self.friction.is_zero
         self._no_wrench = WrenchReport("", np.zeros(3), np.zeros(3))
