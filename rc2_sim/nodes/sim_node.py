@@ -552,7 +552,6 @@ class SimNode(Node):
         img.height, img.width, img.encoding = cam.height, cam.width, "rgb8"
         img.is_bigendian, img.step = 0, 3 * cam.width
         img.data = rgb.tobytes()
-        self.image_pub.publish(img)
         info = CameraInfo()
         info.header.stamp, info.header.frame_id = stamp, frame
         info.height, info.width = cam.height, cam.width
@@ -561,7 +560,8 @@ class SimNode(Node):
         info.k = cam.K.reshape(-1).tolist()
         info.r = np.eye(3).reshape(-1).tolist()
         info.p = np.hstack([cam.K, np.zeros((3, 1))]).reshape(-1).tolist()
-        self.info_pub.publish(info)
+        self.info_pub.publish(info)  # first: a node that needs both never sees an image without its intrinsics
+        self.image_pub.publish(img)
         if self.depth_pub is not None:
             d = Image()
             d.header.stamp, d.header.frame_id = stamp, frame
