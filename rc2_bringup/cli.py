@@ -14,11 +14,11 @@ import sys
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "sim": ("rc2_sim.nodes.sim_cli", "run the pybullet simulator node (rc2 sim --robot NAME)"),
     "launch": ("rc2_bringup.launch", "run a scenario: nodes as processes, lockstep, bag (rc2 launch FILE)"),
-    "bag": ("rc2_bringup.bag_cli", "rosbag2 tools: record | info | plot | reindex"),
+    "bag": ("rc2_bringup.bag_cli", "rosbag2 tools: record | info | plot | path | reindex"),
     "topic": ("rc2_bringup.topic_cli", "topic tools: list | info | echo | pub | hz"),
     "node": ("rc2_bringup.graph_cli", "node tools: list | info"),
     "param": ("rc2_bringup.param_cli", "parameter tools: list | get | dump"),
-    "bench": ("rc2_bringup.bench", "benchmarks: sim | lockstep | control | collision | qp | torque_norms"),
+    "bench": ("rc2_bringup.bench", "benchmarks measured side by side in one run (rc2 bench --help lists them)"),
     "demo": ("rc2_bringup.demo", "run the main demo and leave a bag and PNG plots"),
     "scenarios": ("rc2_bringup.scenario", "list the scenarios in config/scenarios"),
     "course": ("rc2_bringup.course_cli", "the course atlas: items -> code, test, scenario (rc2 course QUERY)"),
