@@ -34,6 +34,11 @@ NODE_MODULES: dict[str, str] = {
     "controller": "rc2_control.nodes.controller_node",
     "trajectory_planner": "rc2_planning.nodes.planner_node",
     "collision_detector": "rc2_control.nodes.collision_detector_node",
+    "odometry": "rc2_control.nodes.odometry_node",
+    "mobile_controller": "rc2_control.nodes.mobile_controller_node",
+    "mobile_planner": "rc2_planning.nodes.mobile_planner_node",
+    "feature_extractor": "rc2_vision.nodes.feature_extractor_node",
+    "visual_servo": "rc2_vision.nodes.visual_servo_node",
     "recorder": "rc2_bringup.recorder",
 }
 # modules whose node subscribes /joint_states by default (for the sim's expected_subscribers)
