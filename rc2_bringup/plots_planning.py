@@ -1,0 +1,132 @@
+"""PNG plots of motion planning (003 Fig. S12.3 style): roadmap/tree and path in C, stroboscopic arm motion.
+
+``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR`` draws the ``planar_2r_prm`` run of a bag
+(``/planner/cspace_path`` and ``/joint_states``) among the Fig. S12.3 obstacles, with the roadmap
+rebuilt from the scenario's seed and parameters (the PRM is deterministic for a seed):
+``cspace.png`` (C-obstacle raster, roadmap edges, planned path and executed motion on the torus
+[-pi, pi)^2) and ``workspace.png`` (obstacles and the arm every ~0.1 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from rc2_planning.cspace import Circle, CSpaceGrid, PlanarArm, torus_difference, wrap_angle  # noqa: E402
+
+__all__ = ["main", "plot_cspace", "plot_workspace"]
+
+
+def _torus_polyline(ax: plt.Axes, Q: np.ndarray, **kw: object) -> None:
+    """Draw an unwrapped configuration curve on [-pi, pi)^2, broken where it wraps."""
+    W = wrap_angle(Q)
+    jumps = np.flatnonzero(np.any(np.abs(np.diff(W, axis=0)) > math.pi, axis=1)) + 1
+    for k, part in enumerate(np.split(W, jumps)):
+        opts = dict(kw) if k == 0 else {key: v for key, v in kw.items() if key != "label"}
+        ax.plot(part[:, 0], part[:, 1], **opts)  # type: ignore[arg-type]
+
+
+def plot_cspace(path_png: str | Path, arm: PlanarArm, nodes: np.ndarray | None = None,
+                edges: np.ndarray | None = None, path: np.ndarray | None = None,
+                executed: np.ndarray | None = None, cells: int = 200) -> Path:
+    """C-obstacle raster, roadmap/tree edges (short way round), planned path (waypoints densified), executed motion."""
+    grid = CSpaceGrid.build(arm, cells)
+    fig, ax = plt.subplots(figsize=(6, 6))
+    ext = (-math.pi, math.pi, -math.pi, math.pi)
+    ax.imshow(grid.occupied.T, origin="lower", extent=ext, cmap="Greys", alpha=0.6, interpolation="nearest")
+    if nodes is not None and edges is not None and len(edges):
+        for i, j in edges:
+            seg = np.vstack([nodes[i], nodes[i] + torus_difference(nodes[i], nodes[j])])
+            _torus_polyline(ax, np.linspace(seg[0], seg[1], 8), color="tab:blue", lw=0.4, alpha=0.5)
+        ax.plot(wrap_angle(nodes[:, 0]), wrap_angle(nodes[:, 1]), ".", color="tab:blue", ms=2)
+    if path is not None:
+        dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
+        _torus_polyline(ax, dense, color="0.35", lw=4, label="path")
+        ax.plot(wrap_angle(path[0, 0]), wrap_angle(path[0, 1]), "go", ms=8, label="start")
+        ax.plot(wrap_angle(path[-1, 0]), wrap_angle(path[-1, 1]), "r*", ms=12, label="goal")
+    if executed is not None:
+        _torus_polyline(ax, executed, color="tab:orange", lw=1.2, label="executed")
+    ax.set_xlim(-math.pi, math.pi)
+    ax.set_ylim(-math.pi, math.pi)
+    ax.set_xlabel("q1 [rad]")
+    ax.set_ylabel("q2 [rad]")
+    ax.set_title(f"configuration space (torus), {grid.count} component(s) of C_free")
+    ax.legend(loc="upper right", fontsize=8)
+    out = Path(path_png)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def plot_workspace(path_png: str | Path, arm: PlanarArm, Q: np.ndarray, frames: int = 15) -> Path:
+    """Obstacles and the arm drawn at ``frames`` instants of the motion Q (stroboscopic)."""
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for ob in arm.obstacles:
+        if isinstance(ob, Circle):
+            ax.add_patch(plt.Circle(ob.center, ob.radius, color="0.3"))
+        else:
+            ax.add_patch(plt.Polygon(np.asarray(ob.vertices), color="0.3"))
+    idx = np.linspace(0, Q.shape[0] - 1, frames).round().astype(int)
+    P = arm.points(Q[idx])
+    for k, pts in enumerate(P):
+        c = plt.cm.viridis(k / max(1, frames - 1))
+        ax.plot(pts[:, 0], pts[:, 1], "-o", color=c, lw=2, ms=3)
+    tip = arm.points(Q)[:, -1]
+    ax.plot(tip[:, 0], tip[:, 1], ":", color="tab:red", lw=1, label="end effector")
+    reach = float(np.sum(arm.lengths)) + 0.2
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_title("stroboscopic motion (dark = start)")
+    ax.legend(loc="upper right", fontsize=8)
+    out = Path(path_png)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def plots_from_bag(bag_dir: str | Path, out_dir: str | Path, samples: int = 200, max_neighbours: int = 10,
+                   max_distance: float = 1.5, seed: int = 0) -> list[Path]:
+    """The two PNGs of a ``planar_2r_prm`` bag (see the module docstring)."""
+    from rc2_bringup import bagio
+    from rc2_planning.motion_problems import FIG_S12_3_GOAL, FIG_S12_3_START, fig_s12_3_obstacles, planar_2r_arm
+    from rc2_planning.prm import PRM, RoadmapParams
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    arm = planar_2r_arm(fig_s12_3_obstacles())
+    with bagio.Bag(bag_dir) as bag:
+        msgs = bag.messages("/planner/cspace_path")
+        path = np.array([list(p.positions) for p in msgs[-1][1].points]) if msgs else None
+        js = bag.joint_states()
+        executed = np.asarray(js.position)
+    prm = PRM(arm, RoadmapParams(samples, max_neighbours, max_distance)).build(np.random.default_rng(seed))
+    res = prm.query(FIG_S12_3_START, FIG_S12_3_GOAL)
+    return [plot_cspace(out / "cspace.png", arm, res.nodes, res.edges, path, executed),
+            plot_workspace(out / "workspace.png", arm, executed)]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR``."""
+    ap = argparse.ArgumentParser(description="PNG plots of a planar_2r_prm run (C-space roadmap/path, workspace strobe)")
+    ap.add_argument("bag")
+    ap.add_argument("out")
+    args = ap.parse_args(argv)
+    for p in plots_from_bag(args.bag, args.out):
+        print(p)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
