@@ -10,29 +10,34 @@ rebuilt from the scenario's seed and parameters (the PRM is deterministic for a 
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.patches import Circle as CirclePatch
+from matplotlib.patches import Polygon as PolygonPatch
 
-from rc2_planning.cspace import Circle, CSpaceGrid, PlanarArm, torus_difference, wrap_angle  # noqa: E402
+from rc2_planning.cspace import Circle, CSpaceGrid, PlanarArm, torus_difference, wrap_angle
 
 __all__ = ["main", "plot_cspace", "plot_workspace"]
 
 
-def _torus_polyline(ax: plt.Axes, Q: np.ndarray, **kw: object) -> None:
+def _torus_polyline(ax: Axes, Q: np.ndarray, **kw: Any) -> None:
     """Draw an unwrapped configuration curve on [-pi, pi)^2, broken where it wraps."""
     W = wrap_angle(Q)
     jumps = np.flatnonzero(np.any(np.abs(np.diff(W, axis=0)) > math.pi, axis=1)) + 1
     for k, part in enumerate(np.split(W, jumps)):
         opts = dict(kw) if k == 0 else {key: v for key, v in kw.items() if key != "label"}
-        ax.plot(part[:, 0], part[:, 1], **opts)  # type: ignore[arg-type]
+        ax.plot(part[:, 0], part[:, 1], **opts)
 
 
 def plot_cspace(path_png: str | Path, arm: PlanarArm, nodes: np.ndarray | None = None,
@@ -49,7 +54,7 @@ def plot_cspace(path_png: str | Path, arm: PlanarArm, nodes: np.ndarray | None =
             _torus_polyline(ax, np.linspace(seg[0], seg[1], 8), color="tab:blue", lw=0.4, alpha=0.5)
         ax.plot(wrap_angle(nodes[:, 0]), wrap_angle(nodes[:, 1]), ".", color="tab:blue", ms=2)
     if path is not None:
-        dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(path[:-1], path[1:])])
+        dense = np.vstack([np.linspace(a, b, 50) for a, b in itertools.pairwise(path)])
         _torus_polyline(ax, dense, color="0.35", lw=4, label="path")
         ax.plot(wrap_angle(path[0, 0]), wrap_angle(path[0, 1]), "go", ms=8, label="start")
         ax.plot(wrap_angle(path[-1, 0]), wrap_angle(path[-1, 1]), "r*", ms=12, label="goal")
@@ -72,9 +77,9 @@ def plot_workspace(path_png: str | Path, arm: PlanarArm, Q: np.ndarray, frames: 
     fig, ax = plt.subplots(figsize=(6, 6))
     for ob in arm.obstacles:
         if isinstance(ob, Circle):
-            ax.add_patch(plt.Circle(ob.center, ob.radius, color="0.3"))
+            ax.add_patch(CirclePatch(ob.center, ob.radius, color="0.3"))
         else:
-            ax.add_patch(plt.Polygon(np.asarray(ob.vertices), color="0.3"))
+            ax.add_patch(PolygonPatch(np.asarray(ob.vertices), color="0.3"))
     idx = np.linspace(0, Q.shape[0] - 1, frames).round().astype(int)
     P = arm.points(Q[idx])
     for k, pts in enumerate(P):
@@ -119,7 +124,8 @@ def plots_from_bag(bag_dir: str | Path, out_dir: str | Path, samples: int = 200,
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR``."""
-    ap = argparse.ArgumentParser(description="PNG plots of a planar_2r_prm run (C-space roadmap/path, workspace strobe)")
+    ap = argparse.ArgumentParser(description="PNG plots of a planar_2r_prm run (C-space roadmap/path, "
+                                             "workspace strobe)")
     ap.add_argument("bag")
     ap.add_argument("out")
     args = ap.parse_args(argv)

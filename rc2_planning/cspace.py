@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -33,8 +34,8 @@ BoolArray = npt.NDArray[np.bool_]
 IntArray = npt.NDArray[np.int64]
 
 __all__ = [
-    "Circle",
     "CSpaceGrid",
+    "Circle",
     "PlanarArm",
     "Polygon",
     "interpolate",
@@ -232,11 +233,11 @@ class PlanarArm:
         wrap: per joint, whether its angle lives on the circle (all True for revolute arms).
     """
 
-    def __init__(self, lengths: Sequence[float], obstacles: Sequence[Obstacle] = (), clearance: float = 0.0,
-                 base: Sequence[float] = (0.0, 0.0), wrap: Sequence[bool] | None = None) -> None:
+    def __init__(self, lengths: npt.ArrayLike, obstacles: Sequence[Obstacle] = (), clearance: float = 0.0,
+                 base: npt.ArrayLike = (0.0, 0.0), wrap: npt.ArrayLike | None = None) -> None:
         self.lengths = np.asarray(lengths, dtype=np.float64)
         if self.lengths.ndim != 1 or self.lengths.size < 1 or np.any(self.lengths <= 0.0):
-            raise ValueError(f"link lengths must be > 0, got {list(lengths)}")
+            raise ValueError(f"link lengths must be > 0, got {self.lengths.tolist()}")
         if not (clearance >= 0.0 and math.isfinite(clearance)):
             raise ValueError(f"clearance must be a finite number >= 0, got {clearance}")
         self.n = int(self.lengths.size)
@@ -268,16 +269,16 @@ class PlanarArm:
         self._onehot[np.arange(self._owner.size), self._owner] = 1.0
 
     @classmethod
-    def from_model(cls, model: object, obstacles: Sequence[Obstacle] = (), clearance: float = 0.0) -> PlanarArm:
+    def from_model(cls, model: Any, obstacles: Sequence[Obstacle] = (), clearance: float = 0.0) -> PlanarArm:
         """Link lengths from ``RobotModel`` forward kinematics (joint origins and the end-effector frame).
 
         Raises:
             ValueError: the model is not a planar revolute chain in the x-z plane with q = 0 along +x.
         """
-        nv = int(getattr(model, "nv"))
-        names = list(getattr(model, "joint_names"))
-        ee = str(getattr(model, "ee_frame"))
-        fk = getattr(model, "fk")
+        nv = int(model.nv)
+        names = list(model.joint_names)
+        ee = str(model.ee_frame)
+        fk = model.fk
         zero = np.zeros(nv)
         pts = [np.asarray(fk(zero, nm), dtype=np.float64)[:3, 3] for nm in names]
         pts.append(np.asarray(fk(zero, ee), dtype=np.float64)[:3, 3])
@@ -457,8 +458,8 @@ class CSpaceGrid:
         """Grid indices of the cell containing q (wrapped)."""
         m = self.centres.size
         w = wrap_angle(q)
-        i = int(math.floor((float(w[0]) + math.pi) / TWO_PI * m)) % m
-        j = int(math.floor((float(w[1]) + math.pi) / TWO_PI * m)) % m
+        i = math.floor((float(w[0]) + math.pi) / TWO_PI * m) % m
+        j = math.floor((float(w[1]) + math.pi) / TWO_PI * m) % m
         return i, j
 
     def component_of(self, q: npt.ArrayLike) -> int:

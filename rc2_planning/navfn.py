@@ -25,7 +25,7 @@ __all__ = ["UNREACHED", "descend_grid", "fig_s12_7_grid", "navigation_function",
 UNREACHED = -1
 
 _N1 = ((1, 0), (-1, 0), (0, 1), (0, -1))
-_N2 = _N1 + ((1, 1), (1, -1), (-1, 1), (-1, -1))
+_N2 = (*_N1, (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
 def neighbours(adjacency: int) -> tuple[tuple[int, int], ...]:

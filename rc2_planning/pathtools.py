@@ -22,7 +22,7 @@ import numpy.typing as npt
 
 from rc2_planning.cspace import FloatArray, PlanarArm, torus_difference, unwrap_path
 from rc2_planning.sync import SHAPES, make_point_to_point, min_duration
-from rc2_planning.timing import TimingLaw
+from rc2_planning.timing import ArrayLike, TimingLaw
 
 __all__ = ["PathTrajectory", "path_length", "shortcut"]
 
@@ -76,8 +76,8 @@ class PathTrajectory(TimingLaw):
         accel_fraction: acceleration phase fraction of the trapezoidal shapes.
     """
 
-    def __init__(self, path: npt.ArrayLike, shape: str = "quintic", velocity: npt.ArrayLike | None = None,
-                 acceleration: npt.ArrayLike | None = None, duration: float | None = None,
+    def __init__(self, path: npt.ArrayLike, shape: str = "quintic", velocity: ArrayLike | None = None,
+                 acceleration: ArrayLike | None = None, duration: float | None = None,
                  accel_fraction: float = 0.25) -> None:
         if shape not in SHAPES:
             raise ValueError(f"shape {shape!r} is not one of {list(SHAPES)}")

@@ -13,6 +13,7 @@ References:
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -156,7 +157,7 @@ class PRM:
             idx = _dijkstra(self.adj, s, g)
             if idx is None or not self.p.lazy:
                 return idx
-            todo = [(min(a, b), max(a, b)) for a, b in zip(idx[:-1], idx[1:])]
+            todo = [(min(a, b), max(a, b)) for a, b in itertools.pairwise(idx)]
             todo = [e for e in todo if e not in self.checked]
             if not todo:
                 return idx

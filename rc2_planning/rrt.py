@@ -24,7 +24,15 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from rc2_planning.cspace import FloatArray, Obstacle, PlanarArm, torus_difference, torus_distance, unwrap_path, wrap_angle
+from rc2_planning.cspace import (
+    FloatArray,
+    Obstacle,
+    PlanarArm,
+    torus_difference,
+    torus_distance,
+    unwrap_path,
+    wrap_angle,
+)
 from rc2_planning.prm import PlanResult
 
 __all__ = ["RRT", "RRTConnect", "TreeParams", "UnicycleRRT", "UnicycleResult", "unicycle_arc"]
@@ -125,7 +133,7 @@ class RRT(_Grower):
             return PlanResult(None, tree.q[:1], tree.edges(), why)
         for _ in range(self.p.max_iterations):
             target = qg if rng.random() < self.p.goal_bias else self.sample(rng)
-            status, i = self.extend(tree, target)
+            _status, i = self.extend(tree, target)
             if i < 0:
                 continue
             qi = tree.q[i]
@@ -154,7 +162,7 @@ class RRTConnect(_Grower):
             return PlanResult(None, qs[None, :], np.zeros((0, 2), dtype=np.int64), why)
         a_is_start = True
         for _ in range(self.p.max_iterations):
-            status, i = self.extend(ta, self.sample(rng))
+            _status, i = self.extend(ta, self.sample(rng))
             if i >= 0:
                 target = ta.q[i]
                 while True:

@@ -104,14 +104,14 @@ def ompl_solver(arm: PlanarArm, time_limit: float) -> Callable[[str, np.ndarray,
             gc.collect()
             return t, None, None
 
-        def states() -> np.ndarray:
-            p = ss.getSolutionPath()
+        def states(setup: og.SimpleSetup) -> np.ndarray:
+            p = setup.getSolutionPath()
             return unwrap_path(np.array([[p.getState(i)[0].value, p.getState(i)[1].value]
                                          for i in range(p.getStateCount())]))
 
-        raw = states()
+        raw = states(ss)
         ss.simplifySolution(0.5)
-        simple = states()
+        simple = states(ss)
         del ss, si, sp
         gc.collect()
         return t, raw, simple
@@ -154,8 +154,9 @@ def main(argv: list[str] | None = None) -> int:
             def ratio(a: float, b: float) -> float:
                 return a / b if b == b and b != 0.0 else float("nan")
             print(f"{planner:12s} ratio rc2/ompl: success {ratio(rc2.ok, om.ok):.2f}, time "
-                  f"{ratio(rc2.med('times'), om.med('times')):.3f}, length {ratio(rc2.med('lengths'), om.med('lengths')):.3f}"
-                  f", simplified length {ratio(rc2.med('simplified'), om.med('simplified')):.3f}")
+                  f"{ratio(rc2.med('times'), om.med('times')):.3f}, "
+                  f"length {ratio(rc2.med('lengths'), om.med('lengths')):.3f}, "
+                  f"simplified length {ratio(rc2.med('simplified'), om.med('simplified')):.3f}")
     sys.stdout.flush()
     return 0
 

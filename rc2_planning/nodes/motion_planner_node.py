@@ -306,7 +306,7 @@ class MotionPlannerNode(Node):
         msg.header.stamp = rosutil.s_to_stamp(start_time_s)
         msg.header.frame_id = "world"
         stride = max(1, samples.t.size // 500)
-        for j in list(range(0, samples.t.size, stride)) + [samples.t.size - 1]:
+        for j in [*list(range(0, samples.t.size, stride)), samples.t.size - 1]:
             T = self.model.fk(samples.q[j])
             ps = PoseStamped()
             ps.header.frame_id = "world"

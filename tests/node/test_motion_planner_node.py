@@ -127,7 +127,7 @@ def test_bad_goals_are_refused_without_publishing(harness) -> None:
         goal(bad, names)
         assert wait_for(lambda n=n: h.node.n_refused == n + 1), f"{bad} not refused"
         assert reason in h.node.last_reason, h.node.last_reason
-        assert wait_for(lambda: any(d.level == DiagnosticStatus.ERROR and reason in d.message for d in lst.diags))
+        assert wait_for(lambda r=reason: any(d.level == DiagnosticStatus.ERROR and r in d.message for d in lst.diags))
     assert not wait_for(lambda: len(lst.trajs) > 0, QUIET_S)
     goal(FIG_S12_3_GOAL.tolist())
     assert wait_for(lambda: len(lst.trajs) == 1), h.node.last_reason

@@ -9,6 +9,7 @@ the Hessian at the local minimum of 003 Fig. S12.5.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -306,7 +307,7 @@ def test_navigation_function_equals_bfs_distances() -> None:
             if val[start] != UNREACHED:
                 path = descend_grid(val, start, adj)
                 assert path[0] == start and path[-1] == goal and len(path) - 1 == val[start]
-                for (r, c), (r1, c1) in zip(path[:-1], path[1:]):
+                for (r, c), (r1, c1) in itertools.pairwise(path):
                     assert (r1 - r, c1 - c) in neighbours(adj) and not occ[r1, c1]
                 lengths[adj] = len(path) - 1
         if 1 in lengths:
