@@ -164,6 +164,16 @@ def test_planners_succeed_on_fig_s12_3(arm: PlanarArm, planner: str) -> None:
     assert ok >= SUCCESS_RATE * SEEDS
 
 
+def test_lazy_prm_finds_the_eager_prm_path(arm: PlanarArm) -> None:
+    # Lazy PRM removes colliding edges until the shortest path is free: the shortest free roadmap path
+    for seed in range(3):
+        paths = [PRM(arm, RoadmapParams(samples=100, max_neighbours=10, max_distance=1.2, lazy=lazy))
+                 .build(np.random.default_rng(seed)).query(FIG_S12_3_START, FIG_S12_3_GOAL).path
+                 for lazy in (True, False)]
+        assert paths[0] is not None and paths[1] is not None
+        assert np.array_equal(paths[0], paths[1])
+
+
 def test_planners_use_the_wrap_in_free_space() -> None:
     arm = planar_2r_arm(())
     qs, qg = np.array([3.0, -3.0]), np.array([-3.0, 3.0])  # 0.283 rad apart per joint the short way
