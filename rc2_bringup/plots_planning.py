@@ -1,8 +1,8 @@
 """PNG plots of motion planning (003 Fig. S12.3 style): roadmap/tree and path in C, stroboscopic arm motion.
 
-``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR`` draws the ``planar_2r_prm`` run of a bag
-(``/planner/cspace_path`` and ``/joint_states``) among the Fig. S12.3 obstacles, with the roadmap
-rebuilt from the scenario's seed and parameters (the PRM is deterministic for a seed):
+``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR [--planner rrt]`` draws the ``planar_2r_prm``
+(or ``planar_2r_rrt``) run of a bag (``/planner/cspace_path`` and ``/joint_states``) among the Fig.
+S12.3 obstacles, with the roadmap (tree) rebuilt from the scenario's seed and parameters:
 ``cspace.png`` (C-obstacle raster, roadmap edges, planned path and executed motion on the torus
 [-pi, pi)^2) and ``workspace.png`` (obstacles and the arm every ~0.1 s).
 """
@@ -101,12 +101,16 @@ def plot_workspace(path_png: str | Path, arm: PlanarArm, Q: np.ndarray, frames: 
     return out
 
 
-def plots_from_bag(bag_dir: str | Path, out_dir: str | Path, samples: int = 200, max_neighbours: int = 10,
-                   max_distance: float = 1.5, seed: int = 0) -> list[Path]:
-    """The two PNGs of a ``planar_2r_prm`` bag (see the module docstring)."""
+def plots_from_bag(bag_dir: str | Path, out_dir: str | Path, planner: str = "prm", seed: int = 0) -> list[Path]:
+    """The two PNGs of a ``planar_2r_prm`` / ``planar_2r_rrt`` bag (see the module docstring).
+
+    The roadmap (PRM) or tree (RRT) is rebuilt with the scenario's parameters and seed: both planners
+    are deterministic for a seed, so it is the one the planner node searched.
+    """
     from rc2_bringup import bagio
     from rc2_planning.motion_problems import FIG_S12_3_GOAL, FIG_S12_3_START, fig_s12_3_obstacles, planar_2r_arm
     from rc2_planning.prm import PRM, RoadmapParams
+    from rc2_planning.rrt import RRT, TreeParams
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -116,8 +120,11 @@ def plots_from_bag(bag_dir: str | Path, out_dir: str | Path, samples: int = 200,
         path = np.array([list(p.positions) for p in msgs[-1][1].points]) if msgs else None
         js = bag.joint_states()
         executed = np.asarray(js.position)
-    prm = PRM(arm, RoadmapParams(samples, max_neighbours, max_distance)).build(np.random.default_rng(seed))
-    res = prm.query(FIG_S12_3_START, FIG_S12_3_GOAL)
+    rng = np.random.default_rng(seed)
+    if planner == "prm":  # planar_2r_prm: 200 samples, 10 neighbours, 1.5 rad
+        res = PRM(arm, RoadmapParams(200, 10, 1.5)).build(rng).query(FIG_S12_3_START, FIG_S12_3_GOAL)
+    else:  # planar_2r_rrt: 3000 iterations, step 0.3 rad, goal bias 0.1
+        res = RRT(arm, TreeParams(3000, 0.3, 0.1, 0.3)).plan(FIG_S12_3_START, FIG_S12_3_GOAL, rng)
     return [plot_cspace(out / "cspace.png", arm, res.nodes, res.edges, path, executed),
             plot_workspace(out / "workspace.png", arm, executed)]
 
@@ -128,8 +135,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                              "workspace strobe)")
     ap.add_argument("bag")
     ap.add_argument("out")
+    ap.add_argument("--planner", choices=("prm", "rrt"), default="prm", help="the scenario's planner (default prm)")
     args = ap.parse_args(argv)
-    for p in plots_from_bag(args.bag, args.out):
+    for p in plots_from_bag(args.bag, args.out, args.planner):
         print(p)
     return 0
 

@@ -9,7 +9,7 @@ description: >-
   Plots: rc2_bringup.plots_planning.
 robot: planar_2r
 duration: 2.0
-record: [/joint_states, /joint_trajectory, /plan, /planner/cspace_path, /diagnostics]
+record: [/joint_states, /joint_trajectory, /plan, /planner/cspace_path, /ground_truth/external_wrench, /diagnostics]
 nodes:
   - module: sim
     name: sim
