@@ -31,7 +31,7 @@ References:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,15 +154,19 @@ class DescentResult:
     escapes: int
 
 
+ForceFn = Callable[[FloatArray], FloatArray]
+
+
 def _descend(field: PotentialField, p0: FloatArray, alpha: float, f_max: float, max_steps: int, goal_tol: float,
-             force_tol: float, stall_window: int, stall_tol: float) -> tuple[list[FloatArray], str]:
+             force_tol: float, stall_window: int, stall_tol: float,
+             force: ForceFn | None = None) -> tuple[list[FloatArray], str]:
     g = np.asarray(field.goal, dtype=np.float64)
     pts = [p0]
     p = p0
     for k in range(max_steps):
         if float(np.linalg.norm(p - g)) <= goal_tol:
             return pts, "goal"
-        f = field.force(p)
+        f = field.force(p) if force is None else force(p)
         nf = float(np.linalg.norm(f))
         if nf <= force_tol:
             return pts, "minimum"
@@ -176,13 +180,18 @@ def _descend(field: PotentialField, p0: FloatArray, alpha: float, f_max: float, 
 def descend(field: PotentialField, start: npt.ArrayLike, rng: np.random.Generator | None = None,
             alpha: float = 0.01, f_max: float = 5.0, max_steps: int = 20000, goal_tol: float = 0.02,
             force_tol: float = 1e-6, stall_window: int = 50, stall_tol: float = 2e-3, escape: bool = True,
-            max_escapes: int = 20, walk_steps: int = 20, walk_step: float = 0.05) -> DescentResult:
-    """Gradient descent with local-minimum detection and (with ``rng`` and ``escape``) randomised escapes."""
+            max_escapes: int = 20, walk_steps: int = 20, walk_step: float = 0.05,
+            force: ForceFn | None = None) -> DescentResult:
+    """Gradient descent with local-minimum detection and (with ``rng`` and ``escape``) randomised escapes.
+
+    ``force`` replaces ``field.force`` (e.g. the attractive force plus :func:`scan_force` of a scan
+    taken at each point: the reactive planner); ``field`` still gives the potential and free space.
+    """
     p = np.asarray(start, dtype=np.float64)
     path: list[FloatArray] = []
     minima: list[FloatArray] = []
     escapes = 0
-    pts, why = _descend(field, p, alpha, f_max, max_steps, goal_tol, force_tol, stall_window, stall_tol)
+    pts, why = _descend(field, p, alpha, f_max, max_steps, goal_tol, force_tol, stall_window, stall_tol, force)
     path += pts
     while why == "minimum":
         m = path[-1]
@@ -201,7 +210,8 @@ def descend(field: PotentialField, start: npt.ArrayLike, rng: np.random.Generato
                 if field.free(cand):
                     q = cand
                     walk.append(q)
-            pts, why = _descend(field, q, alpha, f_max, max_steps, goal_tol, force_tol, stall_window, stall_tol)
+            pts, why = _descend(field, q, alpha, f_max, max_steps, goal_tol, force_tol, stall_window, stall_tol,
+                                force)
             if why == "goal" or float(field.potential(pts[-1])) < u_min - 1e-9:
                 path += walk[1:] + pts
                 escapes += 1

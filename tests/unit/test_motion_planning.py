@@ -281,6 +281,33 @@ def test_reactive_scan_force_equals_off_line_force() -> None:
         assert np.linalg.norm(f_off) > 0.0
 
 
+def test_reactive_descent_moves_like_the_off_line_one() -> None:
+    # 003 (text after Fig. S12.6): scanning at every step, the reactive method moves as the off-line one
+    obs = (Circle((1.0, 0.9), 0.3), Polygon.box((-0.3, 1.8), (0.6, 0.3)))
+    angles = np.linspace(-math.pi, math.pi, 1440, endpoint=False)
+    field = PotentialField((0.2, 3.0), obs, ka=1.0, kr=0.05, eta0=0.5, rho=0.15)
+
+    def reactive(p: np.ndarray) -> np.ndarray:
+        pose = np.array([p[0], p[1], 0.0])
+        ranges = simulate_scan(pose, obs, angles, 3.0)
+        return field.attractive_force(p) + scan_force(pose, angles, ranges, field.rho, field.kr, field.eta0)
+
+    start = np.array([0.7, 0.0])
+    off = descend(field, start, escape=False)
+    on = descend(field, start, escape=False, force=reactive)
+    assert off.reached and on.reached
+    # how far the repulsion bends the path away from the straight line to the goal
+    u = (np.asarray(field.goal) - start) / np.linalg.norm(np.asarray(field.goal) - start)
+    rel = off.path - start
+    bend = float(np.max(np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0])))
+    assert bend > 0.05
+    n = min(len(off.path), len(on.path))
+    # the scan force is within 2.5 % of the off-line repulsion (test above), so the paths differ by at most
+    # that fraction of the bend the repulsion causes
+    assert float(np.max(np.linalg.norm(off.path[:n] - on.path[:n], axis=1))) <= 0.025 * bend
+    assert abs(len(off.path) - len(on.path)) <= 2
+
+
 # ----------------------------------------------------------------------------- navigation function
 def _bellman_ford(occ: np.ndarray, goal: tuple[int, int], adjacency: int) -> np.ndarray:
     d = np.full(occ.shape, np.inf)
