@@ -21,7 +21,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from rc2_core import rosutil
-from rc2_planning.cspace import torus_difference
+from rc2_planning.cspace import Polygon, torus_difference
 from rc2_planning.motion_problems import FIG_S12_3_GOAL, FIG_S12_3_START, fig_s12_3_obstacles, planar_2r_arm
 from rc2_planning.nodes.motion_planner_node import MotionPlannerNode
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
@@ -184,3 +184,27 @@ def test_base_mode_grid_path_and_empty_map(harness) -> None:
     pose.pose.position.x, pose.pose.position.y = 0.25, 1.75  # cell (3, 0): the wall
     lst.pose_pub.publish(pose)
     assert wait_for(lambda: h.node.n_refused == n + 1) and "inside an obstacle" in h.node.last_reason
+
+
+def test_arm_obstacles_from_a_map(harness) -> None:
+    """OccupancyGrid obstacles in the arm's plane (x-y of the map = world x-z): cells become square obstacles."""
+    h = harness({"planner": "rrt_connect", "start.position": FIG_S12_3_START.tolist()})
+    lst = h.listener
+    occ = np.zeros((40, 40), dtype=bool)  # 0.1 m cells from (-2, -2): x = -2 + 0.1 (col + 0.5)
+    occ[24:26, 32:34] = True  # the square [1.2, 1.4] x [0.4, 0.6] around (1.3, 0.5)
+    grid = _grid(occ, res=0.1)
+    grid.info.origin.position.x = grid.info.origin.position.y = -2.0
+    lst.map_pub.publish(grid)
+    assert wait_for(lambda: h.node.map_msg is not None)
+    msg = JointState()
+    msg.name = JOINTS
+    msg.position = [math.atan2(0.5, 1.3), 0.0]  # the outstretched arm points through the square
+    lst.goal_pub.publish(msg)
+    assert wait_for(lambda: h.node.n_refused == 1) and "inside an obstacle" in h.node.last_reason
+    msg.position = FIG_S12_3_GOAL.tolist()
+    lst.goal_pub.publish(msg)
+    assert wait_for(lambda: len(lst.trajs) == 1), h.node.last_reason
+    _, q, _ = _q(lst.trajs[0])
+    square = planar_2r_arm((Polygon.box((1.3, 0.5), (0.2, 0.2)),))
+    assert square.path_free(q, DENSE)
+    assert not square.is_free(np.array([math.atan2(0.5, 1.3), 0.0]))
