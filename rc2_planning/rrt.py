@@ -232,13 +232,15 @@ class UnicycleRRT:
         primitives: (v, omega) pairs [m/s, rad/s]; default forward/backward straight and turning.
         duration: time each primitive is held [s].
         check_step: collision-check spacing along a primitive [m].
-        heading_weight: weight of the heading error in the nearest-node metric [m/rad].
+
+    Samples are positions (x, y); the nearest node and the best primitive are chosen by the
+    Euclidean distance of their positions to the sample (the heading is whatever the primitives give).
     """
 
     def __init__(self, obstacles: Sequence[Obstacle], bounds: Sequence[float], radius: float = 0.2,
                  primitives: Sequence[tuple[float, float]] = ((1.0, 0.0), (1.0, 1.0), (1.0, -1.0),
                                                                (-1.0, 0.0), (-1.0, 1.0), (-1.0, -1.0)),
-                 duration: float = 0.5, check_step: float = 0.02, heading_weight: float = 0.3) -> None:
+                 duration: float = 0.5, check_step: float = 0.02) -> None:
         self.obstacles = tuple(obstacles)
         self.bounds = tuple(float(b) for b in bounds)
         if len(self.bounds) != 4 or self.bounds[0] >= self.bounds[1] or self.bounds[2] >= self.bounds[3]:
@@ -247,7 +249,6 @@ class UnicycleRRT:
         self.primitives = np.asarray(primitives, dtype=np.float64)
         self.duration = float(duration)
         self.check_step = float(check_step)
-        self.heading_weight = float(heading_weight)
 
     def free_points(self, P: FloatArray) -> npt.NDArray[np.bool_]:
         """Disc centres (N, 2) inside the bounds and farther than ``radius`` from every obstacle."""
@@ -284,16 +285,16 @@ class UnicycleRRT:
             S = np.array(states)
             d = np.linalg.norm(S[:, :2] - target, axis=1)
             near = int(np.argmin(d))
-            best, best_d = None, math.inf
-            for v, w in self.primitives.tolist():
-                roll = self._rollout(S[near], v, w)
-                end = roll[-1]
-                dd = float(np.linalg.norm(end[:2] - target))
-                if dd < best_d and bool(np.all(self.free_points(roll[:, :2]))):
-                    best, best_d = (end, (v, w)), dd
-            if best is None:
+            rolls = [self._rollout(S[near], v, w) for v, w in self.primitives.tolist()]
+            sizes = [r.shape[0] for r in rolls]
+            ok = self.free_points(np.vstack(rolls)[:, :2])  # every primitive checked in one pass
+            free = [bool(np.all(part)) for part in np.split(ok, np.cumsum(sizes)[:-1])]
+            dist = [float(np.linalg.norm(r[-1, :2] - target)) if f else math.inf for r, f in zip(rolls, free)]
+            k = int(np.argmin(dist))
+            if not math.isfinite(dist[k]):
                 continue
-            end, u = best
+            end = rolls[k][-1]
+            u = (float(self.primitives[k, 0]), float(self.primitives[k, 1]))
             end = np.array([end[0], end[1], float(wrap_angle(end[2]))])
             states.append(end)
             parents.append(near)
