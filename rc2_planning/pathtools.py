@@ -10,7 +10,8 @@ acceleration limits allow (002 §22.5.5, via :func:`rc2_planning.sync.min_durati
 to the segment lengths at a given total.
 
 References:
-    003 ch. 12 (path planning, then timing: ch. 4); 002 §22.4-22.5 (timing laws and minimum times).
+    003 ch. 12 (path planning, then timing: ch. 4); 002 §22.4-22.5 (timing laws and minimum times);
+    003 Problem 4.4 (cubic spline with virtual points, used by :func:`timed_spline`).
 """
 
 from __future__ import annotations
@@ -21,10 +22,12 @@ import numpy as np
 import numpy.typing as npt
 
 from rc2_planning.cspace import FloatArray, PlanarArm, torus_difference, unwrap_path
+from rc2_planning.mintime import TimeScaled
+from rc2_planning.multipoint import CubicSpline
 from rc2_planning.sync import SHAPES, make_point_to_point, min_duration
-from rc2_planning.timing import ArrayLike, TimingLaw
+from rc2_planning.timing import ArrayLike, TimingLaw, as_vector
 
-__all__ = ["PathTrajectory", "path_length", "shortcut"]
+__all__ = ["PathTrajectory", "path_length", "shortcut", "timed_spline"]
 
 
 def path_length(path: npt.ArrayLike, wrap: npt.NDArray[np.bool_] | None = None) -> float:
@@ -118,3 +121,46 @@ class PathTrajectory(TimingLaw):
             a, b, c = self.laws[k].evaluate(t[m])
             q[m], qd[m], qdd[m] = a, b, c
         return q, qd, qdd
+
+
+def timed_spline(arm: PlanarArm, path: npt.ArrayLike, velocity: ArrayLike, acceleration: ArrayLike,
+                 step: float = 0.01, max_refinements: int = 6) -> TimingLaw:
+    """A C2 cubic spline through the waypoints (no stops), checked against the obstacles and refined until free.
+
+    The knot times are the rest-to-rest quintic minimum times of the segments (a conservative start);
+    the spline (003 Problem 4.4, rest to rest) is then uniformly time-scaled to the velocity and
+    acceleration limits (002 eqs. (184)-(187)) and sampled densely enough that no joint moves more
+    than ``step`` between two samples, every sample collision-checked. A spline cuts the corners of
+    the piecewise-linear path, so where a sample collides the midpoints of the segments around it are
+    added as waypoints (the spline is pulled back towards the checked path) and the spline rebuilt.
+
+    Raises:
+        ValueError: still colliding after ``max_refinements`` refinements, or an invalid path.
+    """
+    P = np.asarray(path, dtype=np.float64)
+    if P.ndim != 2 or P.shape[0] < 2:
+        raise ValueError(f"a path needs at least two waypoints, got shape {P.shape}")
+    v = as_vector(velocity, "velocity", P.shape[1])
+    a = as_vector(acceleration, "acceleration", P.shape[1])
+    for _ in range(max_refinements + 1):
+        T = np.array([max(min_duration("quintic", P[i], P[i + 1], v, a), 1e-3) for i in range(P.shape[0] - 1)])
+        knots = np.concatenate([[0.0], np.cumsum(T)])
+        base = CubicSpline(knots, P, boundary="virtual")
+        dense = base.sample(dt=float(knots[-1]) / 4000.0)
+        k = max(float(np.max(np.abs(dense.qd) / v)), math.sqrt(float(np.max(np.abs(dense.qdd) / a))), 1e-9)
+        law: TimingLaw = TimeScaled(base, k)
+        move = float(np.max(np.abs(np.diff(dense.q, axis=0))))
+        m = max(4000, math.ceil(4000 * move / step))
+        s = base.sample(dt=float(knots[-1]) / m)
+        hit = arm.in_collision(s.q)
+        if not np.any(hit):
+            return law
+        bad = np.unique(np.clip(np.searchsorted(knots, s.t[hit], side="right") - 1, 0, P.shape[0] - 2))
+        mids = {int(i): 0.5 * (P[i] + P[i + 1]) for i in bad.tolist()}
+        rows: list[FloatArray] = []
+        for i in range(P.shape[0]):
+            rows.append(P[i])
+            if i in mids:
+                rows.append(mids[i])
+        P = np.array(rows)
+    raise ValueError(f"the spline through the path still collides after {max_refinements} refinements")

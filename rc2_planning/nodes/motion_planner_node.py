@@ -14,7 +14,8 @@ Arm mode (``mode: arm``, planar revolute arms such as planar_2r):
 - planned with PRM, RRT or RRT-Connect on the configuration torus (d3 of 003 Problem 12.2), shortcut,
   and timed rest-to-rest per segment with ``timing_law`` at the minimum durations the velocity and
   acceleration limits allow (rc2_planning.pathtools.PathTrajectory), so the timed motion stays on the
-  checked path.
+  checked path; or (``timing_law: spline``) by a C2 spline through the waypoints, refined until its
+  dense samples are collision-free (rc2_planning.pathtools.timed_spline).
 
 Publishes ``joint_trajectory`` (trajectory_msgs/JointTrajectory with positions, velocities,
 accelerations and time_from_start every ``sample_period_s``, LATCHED_QOS, as ``trajectory_planner``),
@@ -53,11 +54,12 @@ from rc2_core.params import param
 from rc2_planning.cspace import Circle, Obstacle, PlanarArm, Polygon
 from rc2_planning.navfn import UNREACHED, descend_grid, navigation_function
 from rc2_planning.nodes.planner_node import joint_trajectory_msg
-from rc2_planning.pathtools import PathTrajectory, shortcut
+from rc2_planning.pathtools import PathTrajectory, shortcut, timed_spline
 from rc2_planning.planner import Plan
 from rc2_planning.prm import PRM, PlanResult, RoadmapParams
 from rc2_planning.rrt import RRT, RRTConnect, TreeParams
 from rc2_planning.sync import SHAPES
+from rc2_planning.timing import TimingLaw
 
 PLANNERS = ("prm", "rrt", "rrt_connect")
 OBSTACLE_SHAPES = ("box", "sphere", "cylinder")
@@ -81,7 +83,8 @@ class MotionPlannerParams:
     check_step: float = param(0.01, "dense collision-check step [rad]", low=1e-4, high=0.01)
     clearance: float = param(0.03, "smallest link-obstacle distance allowed [m]", low=0.0, high=1.0)
     shortcut_attempts: int = param(100, "random shortcut attempts (0 = keep the raw path)", low=0, high=100000)
-    timing_law: str = param("quintic", "rest-to-rest law of every path segment", choices=SHAPES)
+    timing_law: str = param("quintic", "rest-to-rest law of every path segment, or spline (C2 through the "
+                            "waypoints, refined until collision-free)", choices=(*SHAPES, "spline"))
     velocity_limit: tuple[float, ...] = param((), "|qd| limit per joint [rad/s] (() = from the URDF)", low=1e-9)
     acceleration_limit: tuple[float, ...] = param((4.0,), "|qdd| limit per joint [rad/s^2] (() = none)", low=1e-9)
     sample_period_s: float = param(0.01, "time between trajectory points [s]", low=1e-4, high=10.0)
@@ -181,9 +184,8 @@ class MotionPlannerNode(Node):
                 self.n = self.model.nv
                 self.joint_names = list(self.model.joint_names)
                 self.arm = PlanarArm.from_model(self.model, self.param_obstacles, self.p.clearance)
-                self.vmax = self._per_joint(self.p.velocity_limit, "velocity_limit")
-                if self.vmax is None:
-                    self.vmax = np.asarray(self.model.velocity_limit, dtype=float)
+                vel = self._per_joint(self.p.velocity_limit, "velocity_limit")
+                self.vmax: np.ndarray = np.asarray(self.model.velocity_limit, dtype=float) if vel is None else vel
                 self.amax = self._per_joint(self.p.acceleration_limit, "acceleration_limit")
             else:
                 self.n = 2
@@ -252,7 +254,7 @@ class MotionPlannerNode(Node):
         return self._arm_cache
 
     # ------------------------------------------------------------------------- arm planning
-    def plan_arm(self, q0: np.ndarray, q1: np.ndarray) -> tuple[PathTrajectory, np.ndarray]:
+    def plan_arm(self, q0: np.ndarray, q1: np.ndarray) -> tuple[TimingLaw, np.ndarray]:
         """Plan, shortcut and time a motion q0 -> q1; raises Refused with the reason."""
         for what, q in (("start", q0), ("goal", q1)):
             if q.shape != (self.n,) or not np.all(np.isfinite(q)):
@@ -287,12 +289,18 @@ class MotionPlannerNode(Node):
         if not arm.path_free(path, self.p.check_step):  # never publish an unchecked motion
             raise Refused("internal check: the path is not collision-free")
         try:
-            law = PathTrajectory(path, self.p.timing_law, self.vmax, self.amax)
+            law: TimingLaw
+            if self.p.timing_law == "spline":
+                if self.amax is None:
+                    raise Refused("timing_law spline needs an acceleration_limit")
+                law = timed_spline(arm, path, self.vmax, self.amax, self.p.check_step)
+            else:
+                law = PathTrajectory(path, self.p.timing_law, self.vmax, self.amax)
         except ValueError as exc:
             raise Refused(str(exc)) from exc
         return law, path
 
-    def _publish_arm(self, law: PathTrajectory, path: np.ndarray, start_time_s: float) -> None:
+    def _publish_arm(self, law: TimingLaw, path: np.ndarray, start_time_s: float) -> None:
         samples = law.sample(dt=self.p.sample_period_s)
         plan = Plan(law, samples, None, law.duration, float("nan"))
         self.traj_pub.publish(joint_trajectory_msg(plan, self.joint_names, start_time_s))

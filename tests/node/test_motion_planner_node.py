@@ -91,8 +91,9 @@ def _q(msg: JointTrajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, q, qd
 
 
-def test_scripted_prm_goal_is_collision_free(harness) -> None:
-    h = harness({**OBSTACLE_PARAMS, "planner": "prm", "samples": 150, "seed": 3,
+@pytest.mark.parametrize("law", ["quintic", "spline"])
+def test_scripted_prm_goal_is_collision_free(harness, law: str) -> None:
+    h = harness({**OBSTACLE_PARAMS, "planner": "prm", "samples": 150, "seed": 3, "timing_law": law,
                  "start.position": FIG_S12_3_START.tolist(), "goal.position": FIG_S12_3_GOAL.tolist(),
                  "sample_period_s": 0.005})
     assert wait_for(lambda: len(h.listener.trajs) == 1), f"no trajectory: {h.node.last_reason}"
@@ -103,7 +104,7 @@ def test_scripted_prm_goal_is_collision_free(harness) -> None:
     assert np.allclose(q[0], FIG_S12_3_START, atol=GOAL_EXACT)
     assert np.allclose(torus_difference(q[-1], FIG_S12_3_GOAL), 0.0, atol=GOAL_EXACT)
     assert np.allclose(qd[0], 0.0) and np.allclose(qd[-1], 0.0)
-    assert np.all(np.abs(qd) <= 10.0 * (1 + 1e-6))  # URDF velocity limit
+    assert np.all(np.abs(qd) <= 10.0 * (1 + 1e-3))  # URDF velocity limit (spline: scaled on a 4000-point grid)
     arm = planar_2r_arm(fig_s12_3_obstacles())
     assert arm.path_free(q, DENSE)  # the published samples, joined and checked every 0.01 rad
     assert wait_for(lambda: len(h.listener.paths) == 1)

@@ -34,7 +34,7 @@ from rc2_planning.motion_problems import (
     planar_2r_arm,
 )
 from rc2_planning.navfn import UNREACHED, descend_grid, fig_s12_7_grid, navigation_function, neighbours
-from rc2_planning.pathtools import PathTrajectory, path_length, shortcut
+from rc2_planning.pathtools import PathTrajectory, path_length, shortcut, timed_spline
 from rc2_planning.potential import PotentialField, descend, local_minimum_setup, scan_force, simulate_scan
 from rc2_planning.prm import PRM, RoadmapParams
 from rc2_planning.rrt import RRT, RRTConnect, TreeParams, UnicycleRRT, unicycle_arc
@@ -213,6 +213,15 @@ def test_shortcut_and_timing(arm: PlanarArm) -> None:
         assert np.allclose(q, short[k], atol=1e-12) and np.allclose(qd, 0.0, atol=1e-12)
     assert not np.any(arm.in_collision(s.q))
     assert np.max(np.abs(np.diff(s.q, axis=0))) <= DENSE  # 1 ms samples are denser than the check
+    # the C2 spline through the waypoints (no stops) cuts corners: refined until its samples are free
+    spl = timed_spline(arm, short, vmax, amax)
+    s = spl.sample(dt=1e-3)
+    assert np.max(np.abs(np.diff(s.q, axis=0))) <= DENSE and not np.any(arm.in_collision(s.q))
+    assert np.allclose(s.q[0], short[0], atol=1e-12) and np.allclose(s.q[-1], short[-1], atol=1e-12)
+    assert np.allclose(s.qd[[0, -1]], 0.0, atol=1e-9)
+    # limits met on the 4000-point grid the scaling used; between grid points a smooth peak rises by
+    # O((T/4000)^2) relative: 1e-3 is ample
+    assert np.all(np.abs(s.qd) <= vmax * (1 + 1e-3)) and np.all(np.abs(s.qdd) <= amax * (1 + 1e-3))
 
 
 # ----------------------------------------------------------------------------- unicycle
