@@ -5,6 +5,8 @@
 S12.3 obstacles, with the roadmap (tree) rebuilt from the scenario's seed and parameters:
 ``cspace.png`` (C-obstacle raster, roadmap edges, planned path and executed motion on the torus
 [-pi, pi)^2) and ``workspace.png`` (obstacles and the arm every ~0.1 s).
+``python -m rc2_bringup.plots_planning ch12 OUT_DIR`` draws the pure-layer figures: unicycle RRT
+(003 Fig. S12.4), APF local minimum and escape (Fig. S12.5), navigation function (Fig. S12.7).
 """
 
 from __future__ import annotations
@@ -26,9 +28,9 @@ from matplotlib.axes import Axes
 from matplotlib.patches import Circle as CirclePatch
 from matplotlib.patches import Polygon as PolygonPatch
 
-from rc2_planning.cspace import Circle, CSpaceGrid, PlanarArm, torus_difference, wrap_angle
+from rc2_planning.cspace import Circle, CSpaceGrid, PlanarArm, Polygon, torus_difference, wrap_angle
 
-__all__ = ["main", "plot_cspace", "plot_workspace"]
+__all__ = ["main", "plot_chapter12", "plot_cspace", "plot_workspace", "plots_from_bag"]
 
 
 def _torus_polyline(ax: Axes, Q: np.ndarray, **kw: Any) -> None:
@@ -129,15 +131,93 @@ def plots_from_bag(bag_dir: str | Path, out_dir: str | Path, planner: str = "prm
             plot_workspace(out / "workspace.png", arm, executed)]
 
 
+def _draw_obstacles(ax: Axes, obstacles: Sequence[Circle | Polygon]) -> None:
+    for ob in obstacles:
+        if isinstance(ob, Circle):
+            ax.add_patch(CirclePatch(ob.center, ob.radius, color="0.3"))
+        else:
+            ax.add_patch(PolygonPatch(np.asarray(ob.vertices), color="0.3"))
+
+
+def plot_chapter12(out_dir: str | Path, seed: int = 0) -> list[Path]:
+    """The pure-layer figures of 003 ch. 12: unicycle RRT (Fig. S12.4), APF local minimum and escape
+    (Fig. S12.5), navigation function with 1- and 2-adjacency (Fig. S12.7)."""
+    from rc2_planning.navfn import UNREACHED, descend_grid, fig_s12_7_grid, navigation_function
+    from rc2_planning.potential import descend, local_minimum_setup
+    from rc2_planning.rrt import UnicycleRRT
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files: list[Path] = []
+    # Fig. S12.4: unicycle RRT with motion primitives
+    obs = (Circle((0.0, 0.0), 1.0), Polygon.box((2.5, -2.0), (1.0, 2.0)))
+    rrt = UnicycleRRT(obs, (-5.0, 5.0, -5.0, 5.0), radius=0.2)
+    res = rrt.plan((-4.0, -4.0, 0.0), (4.0, 4.0), np.random.default_rng(seed))
+    fig, ax = plt.subplots(figsize=(6, 6))
+    _draw_obstacles(ax, obs)
+    for i, par in enumerate(res.parents.tolist()):
+        if par >= 0:
+            ax.plot(res.tree[[par, i], 0], res.tree[[par, i], 1], color="tab:blue", lw=0.4, alpha=0.6)
+    if res.states is not None:
+        tr = rrt.trace(res)
+        ax.plot(tr[:, 0], tr[:, 1], color="0.35", lw=3, label="solution")
+    ax.set_xlim(-5, 5)
+    ax.set_ylim(-5, 5)
+    ax.set_aspect("equal")
+    ax.set_title("unicycle RRT with motion primitives (tree: chords)")
+    ax.legend(loc="upper left", fontsize=8)
+    files.append(out / "unicycle_rrt.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    # Fig. S12.5: local minimum of attractive + repulsive potentials, and the randomised escape
+    field, P, start = local_minimum_setup()
+    X, Y = np.meshgrid(np.linspace(-1.5, 1.5, 200), np.linspace(-0.5, 4.0, 300))
+    U = np.minimum(field.potential(np.stack([X, Y], axis=-1)), 8.0)
+    fig, ax = plt.subplots(figsize=(5, 7))
+    ax.contour(X, Y, U, levels=40, linewidths=0.6)
+    _draw_obstacles(ax, field.obstacles)
+    plain = descend(field, start, rng=None)
+    esc = descend(field, start, rng=np.random.default_rng(seed))
+    ax.plot(esc.path[:, 0], esc.path[:, 1], color="tab:orange", lw=1.2, label="with random escape")
+    ax.plot(plain.path[:, 0], plain.path[:, 1], color="tab:red", lw=2, label="gradient descent")
+    ax.plot(*P, "kx", ms=10, label="predicted local minimum")
+    ax.plot(*field.goal, "r*", ms=12, label="goal")
+    ax.set_aspect("equal")
+    ax.set_title("APF local minimum (003 Fig. S12.5)")
+    ax.legend(loc="lower left", fontsize=7)
+    files.append(out / "apf_local_minimum.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    # Fig. S12.7: navigation function, 1- and 2-adjacency
+    occ, s0, g0 = fig_s12_7_grid()
+    fig, axs = plt.subplots(1, 2, figsize=(9, 4.5))
+    for ax, adj in zip(axs, (1, 2)):
+        val = navigation_function(occ, g0, adj)
+        ax.imshow(occ, cmap="Greys", origin="upper")
+        for (r, c), v in np.ndenumerate(val):
+            if v != UNREACHED:
+                ax.text(c, r, str(v), ha="center", va="center", fontsize=8)
+        cells = np.array(descend_grid(val, s0, adj))
+        ax.plot(cells[:, 1], cells[:, 0], color="tab:red", lw=2)
+        ax.set_title(f"{adj}-adjacency: {len(cells) - 1} moves")
+        ax.set_xticks(range(occ.shape[1]), [str(i + 1) for i in range(occ.shape[1])])
+        ax.set_yticks(range(occ.shape[0]), [str(i + 1) for i in range(occ.shape[0])])
+    files.append(out / "navigation_function.png")
+    fig.savefig(files[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return files
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR``."""
     ap = argparse.ArgumentParser(description="PNG plots of a planar_2r_prm run (C-space roadmap/path, "
                                              "workspace strobe)")
-    ap.add_argument("bag")
+    ap.add_argument("bag", help="bag directory, or 'ch12' for the pure-layer figures (unicycle RRT, APF, navfn)")
     ap.add_argument("out")
     ap.add_argument("--planner", choices=("prm", "rrt"), default="prm", help="the scenario's planner (default prm)")
     args = ap.parse_args(argv)
-    for p in plots_from_bag(args.bag, args.out, args.planner):
+    files = plot_chapter12(args.out) if args.bag == "ch12" else plots_from_bag(args.bag, args.out, args.planner)
+    for p in files:
         print(p)
     return 0
 

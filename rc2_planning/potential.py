@@ -103,7 +103,7 @@ class PotentialField:
         U = np.zeros(P.shape[:-1])
         for ob in self.obstacles:
             eta, _ = self._eta(P, ob)
-            with np.errstate(divide="ignore"):
+            with np.errstate(divide="ignore", over="ignore"):  # on the boundary: +inf, as it should
                 term = np.where(eta <= 0.0, np.inf,
                                 self.kr / self.gamma * np.maximum(1.0 / np.maximum(eta, 1e-300) - 1.0 / self.eta0, 0.0)
                                 ** self.gamma)
