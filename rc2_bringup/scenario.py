@@ -39,6 +39,7 @@ NODE_MODULES: dict[str, str] = {
     "mobile_planner": "rc2_planning.nodes.mobile_planner_node",
     "feature_extractor": "rc2_vision.nodes.feature_extractor_node",
     "visual_servo": "rc2_vision.nodes.visual_servo_node",
+    "motion_planner": "rc2_planning.nodes.motion_planner_node",
     "recorder": "rc2_bringup.recorder",
 }
 # modules whose node subscribes /joint_states by default (for the sim's expected_subscribers)
