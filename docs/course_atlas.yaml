@@ -642,9 +642,9 @@ entries:
   code: rc2_planning.timing.Quintic
   test: tests/unit/test_cartesian_path.py::test_straight_line_with_orientation
 - item: 003 Problem 4.2
-  title: Raised-cosine (cycloidal-velocity) law ``q0 + (q1 - q0)(1 - cos(pi tau / T)) / 2``.
+  title: Raised-cosine velocity law qd = k (1 - cos(2 pi t / t_f)), k = (q_f - q_i) / t_f (zero end accelerations).
   code: rc2_planning.timing.RaisedCosine
-  test: tests/unit/test_timing.py::test_raised_cosine_derivatives
+  test: tests/unit/test_timing.py::test_raised_cosine_is_003_problem_4_2
 - item: 003 Problem 4.4
   title: Cubic spline through the points ``points[k]`` at ``times[k]`` with continuous acceleration.
   code: rc2_planning.multipoint.CubicSpline
