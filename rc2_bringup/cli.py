@@ -41,9 +41,13 @@ def main(argv: list[str] | None = None) -> int:
     if name not in SUBCOMMANDS:
         sys.stderr.write(f"rc2: unknown command '{name}'\n\n{_usage()}")
         return 2
-    module = importlib.import_module(SUBCOMMANDS[name][0])
-    result = module.main(rest)
-    return int(result or 0)
+    from rc2_bringup.cliexit import run_quietly
+
+    def run() -> int:
+        module = importlib.import_module(SUBCOMMANDS[name][0])
+        return int(module.main(rest) or 0)
+
+    return run_quietly(run)
 
 
 if __name__ == "__main__":

@@ -168,8 +168,11 @@ def cli_node(name: str = "topic") -> Iterator[Any]:
     """A hidden rclpy node for one CLI command; shuts rclpy down afterwards."""
     import rclpy
     from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=[])
+    # no rclpy signal handlers: SIGTERM stays a Python exception (rc2_bringup.cliexit), so that
+    # the node is destroyed here and the command exits quietly with 143
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     node = Node(f"_rc2_{name}_{os.getpid()}", start_parameter_services=False)
     try:
         yield node
@@ -198,14 +201,51 @@ def spin_until(node: Any, done: Callable[[], bool], timeout_s: float | None, ste
     return True
 
 
-def settle_graph(node: Any, query: Callable[[], Any], spin_time_s: float, stable_s: float = 0.3,
-                 until: Callable[[Any], bool] | None = None, min_s: float = 1.0) -> Any:
+def graph_complete(node: Any) -> bool:
+    """Whether the graph that ``node`` knows is self-consistent, i.e. discovery has caught up.
+
+    Node names arrive over ``ros_discovery_info`` and endpoints over DDS endpoint discovery, at
+    different times under load. The graph is taken as complete when every known node has at least
+    one known publisher (each rclpy/rclcpp node publishes ``/rosout`` and ``/parameter_events``) and
+    every node that owns a known publisher or subscription is in the node list.
+    """
+    names = {(ns.rstrip("/") + "/" + n) for n, ns in node.get_node_names_and_namespaces()}
+    for full in names:
+        ns, _, name = full.rpartition("/")
+        try:
+            if not node.get_publisher_names_and_types_by_node(name, ns or "/"):
+                return False
+        except Exception:  # the node left between the two calls
+            return False
+    for topic, _types in node.get_topic_names_and_types():
+        for info in (*node.get_publishers_info_by_topic(topic), *node.get_subscriptions_info_by_topic(topic)):
+            owner = info.node_namespace.rstrip("/") + "/" + info.node_name
+            if owner not in names:  # includes "_NODE_NAME_UNKNOWN_": its discovery info is still due
+                return False
+    return True
+
+
+def settle_graph(node: Any, query: Callable[[], Any], spin_time_s: float, stable_s: float = 0.5,
+                 until: Callable[[Any], bool] | None = None, min_s: float = 1.0,
+                 complete: Callable[[], bool] | None = None,
+                 spin: Callable[[float], None] | None = None) -> Any:
     """Spin while discovery goes on and return ``query()``.
 
     With ``until``: as soon as ``until(query())`` holds (at most ``spin_time_s``). Without: once
-    the answer has not changed for ``stable_s`` after at least ``min_s`` (at most ``spin_time_s``).
+    the answer has not changed for ``stable_s`` after at least ``min_s`` and the graph is
+    ``complete()`` (default :func:`graph_complete`), at most ``spin_time_s``. A fixed spin time
+    alone (ros2cli's ``--spin-time``) gives partial lists on a loaded machine; a stable, consistent
+    answer does not.
     """
-    import rclpy
+    if spin is None:
+        import rclpy
+
+        def spin(timeout: float) -> None:
+            rclpy.spin_once(node, timeout_sec=timeout)
+
+    if complete is None:
+        def complete() -> bool:
+            return graph_complete(node)
 
     t0 = time.monotonic()
     deadline = t0 + spin_time_s
@@ -214,11 +254,12 @@ def settle_graph(node: Any, query: Callable[[], Any], spin_time_s: float, stable
     while time.monotonic() < deadline:
         if until is not None and until(last):
             break
-        rclpy.spin_once(node, timeout_sec=0.05)
+        spin(0.05)
         now = query()
         if now != last:
             last, last_change = now, time.monotonic()
-        elif until is None and time.monotonic() - t0 >= min_s and time.monotonic() - last_change >= stable_s:
+        elif (until is None and time.monotonic() - t0 >= min_s and time.monotonic() - last_change >= stable_s
+              and complete()):
             break
     return last
 
@@ -521,10 +562,7 @@ def run_verbs(ap: argparse.ArgumentParser, argv: list[str] | None) -> int:
     except ToolError as exc:
         sys.stderr.write(f"{ap.prog}: error: {exc}\n")
         return 1
-    except KeyboardInterrupt:
-        return 0
-    except BrokenPipeError:  # output piped into head & co.
-        sys.stderr.close()
+    except KeyboardInterrupt:  # Ctrl-C ends a verb that runs until stopped: not an error
         return 0
 
 
