@@ -3,6 +3,10 @@
     rc2 param list [/sim] [--param-type]
     rc2 param get /sim rate_hz            ->  Double value is: 1000.0
     rc2 param dump /sim                   ->  /sim: ros__parameters: ... (YAML, dotted names nested)
+    rc2 param set /controller gains.kp "[200.0, 200.0]"   ->  Set parameter successful
+    rc2 param describe /sim rate_hz       ->  Parameter name: rate_hz / Type: double / Constraints: ...
+    rc2 param load /controller params.yaml [--no-use-wildcard]
+    rc2 param delete /controller some.name
 """
 
 from __future__ import annotations
@@ -159,6 +163,103 @@ def cmd_dump(args: argparse.Namespace) -> int:
     return 0
 
 
+def _set(node: Any, target: str, params: list[Any]) -> list[Any]:
+    from rcl_interfaces.srv import SetParameters
+
+    resp = _call(node, SetParameters, f"{target}/set_parameters", SetParameters.Request(parameters=params))
+    return list(resp.results)
+
+
+def _report(ok_text: str, fail_text: str, result: Any) -> bool:
+    msg = ok_text if result.successful else fail_text
+    if result.reason:
+        msg += ": " + result.reason
+    print(msg, file=sys.stdout if result.successful else sys.stderr)
+    return bool(result.successful)
+
+
+def cmd_set(args: argparse.Namespace) -> int:
+    """The value is YAML, typed as ros2 param set types it (``1`` integer, ``1.0`` double, ``[1.0]`` ...)."""
+    from rcl_interfaces.msg import Parameter
+    from rclpy.parameter import get_parameter_value
+
+    with cli_node("param") as node:
+        try:
+            target = _nodes(node, args.node, args.spin_time)[0]
+            (result,) = _set(node, target, [Parameter(name=args.name, value=get_parameter_value(args.value))])
+        except (LookupError, TimeoutError) as exc:
+            sys.stderr.write(f"{exc}\n")
+            return 1
+    return 0 if _report("Set parameter successful", "Setting parameter failed", result) else 1
+
+
+def cmd_delete(args: argparse.Namespace) -> int:
+    from rcl_interfaces.msg import Parameter, ParameterValue
+
+    with cli_node("param") as node:
+        try:
+            target = _nodes(node, args.node, args.spin_time)[0]
+            (result,) = _set(node, target, [Parameter(name=args.name, value=ParameterValue(type=0))])
+        except (LookupError, TimeoutError) as exc:
+            sys.stderr.write(f"{exc}\n")
+            return 1
+    return 0 if _report("Deleted parameter successfully", "Deleting parameter failed", result) else 1
+
+
+def cmd_load(args: argparse.Namespace) -> int:
+    """Parameters of ``target`` (and of ``/**`` unless ``--no-use-wildcard``) from a dump-style YAML file."""
+    from rclpy.parameter import parameter_dict_from_yaml_file
+
+    with cli_node("param") as node:
+        try:
+            target = _nodes(node, args.node, args.spin_time)[0]
+            try:
+                params = list(parameter_dict_from_yaml_file(args.parameter_file, not args.no_use_wildcard,
+                                                            target_nodes=[target]).values())
+            except RuntimeError as exc:
+                sys.stderr.write(f"{exc}\n")
+                return 1
+            results = _set(node, target, params)
+        except (LookupError, TimeoutError) as exc:
+            sys.stderr.write(f"{exc}\n")
+            return 1
+    ok = True
+    for p, r in zip(params, results):
+        ok &= _report(f"Set parameter {p.name} successful", f"Set parameter {p.name} failed", r)
+    return 0 if ok else 1
+
+
+def describe_text(d: Any) -> str:
+    """One descriptor as ``ros2 param describe`` prints it."""
+    lines = [f"Parameter name: {d.name}", f"  Type: {TYPE_NAMES.get(d.type, 'not set')}"]
+    if d.description:
+        lines.append(f"  Description: {d.description}")
+    lines.append("  Constraints:")
+    if d.read_only:
+        lines.append("    Read only: true")
+    ranges = list(d.floating_point_range) + list(d.integer_range)
+    if ranges:
+        lines += [f"    Min value: {ranges[0].from_value}", f"    Max value: {ranges[0].to_value}"]
+        if ranges[0].step:
+            lines.append(f"    Step: {ranges[0].step}")
+    if d.additional_constraints:
+        lines.append(f"    Additional constraints: {d.additional_constraints}")
+    return "\n".join(lines)
+
+
+def cmd_describe(args: argparse.Namespace) -> int:
+    with cli_node("param") as node:
+        try:
+            target = _nodes(node, args.node, args.spin_time)[0]
+            descriptors = describe(node, target, args.names)
+        except (LookupError, TimeoutError) as exc:
+            sys.stderr.write(f"{exc}\n")
+            return 1
+    for d in descriptors:
+        print(describe_text(d))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="rc2 param", description="Various param related sub-commands (as ros2 param).")
     sub = ap.add_subparsers(dest="verb", metavar="VERB")
@@ -177,6 +278,29 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("node")
     p.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S)
     p.set_defaults(func=cmd_dump)
+    p = sub.add_parser("set", help="Set parameter")
+    p.add_argument("node")
+    p.add_argument("name")
+    p.add_argument("value", help="Value of the parameter (YAML: 1, 1.0, true, text, [1.0, 2.0])")
+    p.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S)
+    p.set_defaults(func=cmd_set)
+    p = sub.add_parser("delete", help="Delete parameter")
+    p.add_argument("node")
+    p.add_argument("name")
+    p.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S)
+    p.set_defaults(func=cmd_delete)
+    p = sub.add_parser("describe", help="Show descriptive information about declared parameters")
+    p.add_argument("node")
+    p.add_argument("names", nargs="+")
+    p.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S)
+    p.set_defaults(func=cmd_describe)
+    p = sub.add_parser("load", help="Load parameter file for a node")
+    p.add_argument("node")
+    p.add_argument("parameter_file")
+    p.add_argument("--no-use-wildcard", action="store_true",
+                   help="Do not load parameters in the '/**' namespace into the node")
+    p.add_argument("--spin-time", type=float, default=DEFAULT_SPIN_TIME_S)
+    p.set_defaults(func=cmd_load)
     return ap
 
 

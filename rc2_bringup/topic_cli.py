@@ -207,9 +207,14 @@ def graph_complete(node: Any) -> bool:
     Node names arrive over ``ros_discovery_info`` and endpoints over DDS endpoint discovery, at
     different times under load. The graph is taken as complete when every known node has at least
     one known publisher (each rclpy/rclcpp node publishes ``/rosout`` and ``/parameter_events``) and
-    every node that owns a known publisher or subscription is in the node list.
+    every node that owns a known publisher or subscription is in the node list. A graph of this
+    node alone is never complete: that is what a discovery that has not happened yet looks like
+    (then the full spin time is waited).
     """
     names = {(ns.rstrip("/") + "/" + n) for n, ns in node.get_node_names_and_namespaces()}
+    me = getattr(node, "get_fully_qualified_name", lambda: None)()
+    if not names - {me}:
+        return False
     for full in names:
         ns, _, name = full.rpartition("/")
         try:
@@ -296,7 +301,7 @@ def wait_for_type(node: Any, topic: str, timeout_s: float | None) -> str | None:
     def have() -> bool:
         nonlocal warned
         found[:] = topic_types(node, topic)
-        if not found and not warned and time.monotonic() - t0 > 1.0:
+        if not found and not warned and time.monotonic() - t0 > 2.0:
             sys.stderr.write(f"WARNING: topic [{topic}] does not appear to be published yet\n")
             warned = True
         return bool(found)
@@ -322,20 +327,6 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _qos_text(q: Any) -> list[str]:
-    def name(x: Any) -> str:
-        return str(getattr(x, "name", x)).upper()
-
-    return [
-        f"  Reliability: {name(q.reliability)}",
-        f"  History (Depth): {name(q.history)} ({q.depth})",
-        f"  Durability: {name(q.durability)}",
-        f"  Lifespan: {q.lifespan.nanoseconds} nanoseconds" if hasattr(q.lifespan, "nanoseconds") else "",
-        f"  Deadline: {q.deadline.nanoseconds} nanoseconds" if hasattr(q.deadline, "nanoseconds") else "",
-        f"  Liveliness: {name(q.liveliness)}",
-    ]
-
-
 def cmd_info(args: argparse.Namespace) -> int:
     topic = resolve_topic(args.topic)
     with cli_node() as node:
@@ -347,34 +338,99 @@ def cmd_info(args: argparse.Namespace) -> int:
             return 1
         pubs = node.get_publishers_info_by_topic(topic)
         subs = node.get_subscriptions_info_by_topic(topic)
-        print(f"Type: {', '.join(types)}")
-        print("")
-        print(f"Publisher count: {len(pubs)}")
-        if args.verbose:
-            _print_endpoints(pubs)
-        print("")
-        print(f"Subscription count: {len(subs)}")
-        if args.verbose:
-            _print_endpoints(subs)
+        # as ros2 topic info: one line each; with -v a blank line after each block, and each
+        # endpoint as rclpy's TopicEndpointInfo text (QoS durations print "Infinite")
+        end = "\n\n" if args.verbose else "\n"
+        print(f"Type: {types[0] if len(types) == 1 else types}", end=end)
+        print(f"Publisher count: {len(pubs)}", end=end)
+        for info in pubs if args.verbose else []:
+            print(info, end=end)
+        print(f"Subscription count: {len(subs)}", end=end)
+        for info in subs if args.verbose else []:
+            print(info, end=end)
     return 0
 
 
-def _print_endpoints(infos: list[Any]) -> None:
-    for i in infos:
-        print("")
-        print(f"Node name: {i.node_name}")
-        print(f"Node namespace: {i.node_namespace}")
-        print(f"Topic type: {i.topic_type}")
-        print(f"Endpoint type: {getattr(i.endpoint_type, 'name', i.endpoint_type)!s}")
-        print("QoS profile:")
-        for line in _qos_text(i.qos_profile):
-            if line:
-                print(line)
+def add_qos_arguments(p: argparse.ArgumentParser, default_profile: str) -> None:
+    """ros2cli's ``--qos-*`` flags (short keys as rclpy names them)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPresetProfiles, ReliabilityPolicy
+
+    p.add_argument("--qos-profile", choices=QoSPresetProfiles.short_keys(), default=default_profile,
+                   help="Quality of service preset profile (default: %(default)s)")
+    p.add_argument("--qos-depth", metavar="N", type=int, default=None, help="Queue size setting")
+    p.add_argument("--qos-history", choices=HistoryPolicy.short_keys(), default=None, help="History of samples")
+    p.add_argument("--qos-reliability", choices=ReliabilityPolicy.short_keys(), default=None, help="Reliability")
+    p.add_argument("--qos-durability", choices=DurabilityPolicy.short_keys(), default=None, help="Durability")
+    p.add_argument("--qos-liveliness", choices=LivelinessPolicy.short_keys(), default=None, help="Liveliness")
+    p.add_argument("--qos-liveliness-lease-duration-seconds", type=float, default=None,
+                   help="Liveliness lease duration [s]")
+
+
+def qos_from_args(args: argparse.Namespace) -> Any | None:
+    """The profile the ``--qos-*`` flags ask for, or None when none was given (then: adapt)."""
+    from rclpy.duration import Duration
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSPresetProfiles, ReliabilityPolicy
+
+    keys = ("qos_depth", "qos_history", "qos_reliability", "qos_durability", "qos_liveliness",
+            "qos_liveliness_lease_duration_seconds")
+    if all(getattr(args, k, None) is None for k in keys):
+        return None
+    q = QoSPresetProfiles.get_from_short_key(args.qos_profile)
+    if args.qos_history is not None:
+        q.history = HistoryPolicy.get_from_short_key(args.qos_history)
+    if args.qos_reliability is not None:
+        q.reliability = ReliabilityPolicy.get_from_short_key(args.qos_reliability)
+    if args.qos_durability is not None:
+        q.durability = DurabilityPolicy.get_from_short_key(args.qos_durability)
+    if args.qos_liveliness is not None:
+        q.liveliness = LivelinessPolicy.get_from_short_key(args.qos_liveliness)
+    if args.qos_liveliness_lease_duration_seconds is not None:
+        q.liveliness_lease_duration = Duration(nanoseconds=int(args.qos_liveliness_lease_duration_seconds * 1e9))
+    if args.qos_depth is not None:
+        q.depth = args.qos_depth
+    return q
+
+
+def adapted_qos(node: Any, topic: str, profile: str) -> Any:
+    """``profile`` with reliability and durability lowered to what every publisher offers (ros2cli)."""
+    from rclpy.qos import DurabilityPolicy, QoSPresetProfiles, ReliabilityPolicy
+
+    q = QoSPresetProfiles.get_from_short_key(profile)
+    infos = node.get_publishers_info_by_topic(topic)
+    if not infos:
+        return q
+    q.reliability = (ReliabilityPolicy.RELIABLE if all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE
+                                                       for i in infos) else ReliabilityPolicy.BEST_EFFORT)
+    q.durability = (DurabilityPolicy.TRANSIENT_LOCAL if all(
+        i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos) else DurabilityPolicy.VOLATILE)
+    return q
+
+
+def _filter_fn(expr: str | None) -> Callable[[Any], bool] | None:
+    """``--filter 'm.data == "x"'``: a Python expression of ``m``, as ros2cli evaluates it."""
+    if not expr:
+        return None
+    try:
+        code = compile(expr, "<--filter>", "eval")
+    except SyntaxError as exc:
+        raise ToolError(f"invalid --filter expression {expr!r}: {exc.msg}") from exc
+
+    def fn(m: Any) -> bool:
+        return bool(eval(code, {"__builtins__": __builtins__, "math": math}, {"m": m}))
+
+    return fn
 
 
 def cmd_echo(args: argparse.Namespace) -> int:
+    from rc2_bringup import msgfmt
+
     topic = resolve_topic(args.topic)
-    limit = 1 if args.once else args.n
+    limit = 1 if args.once else args.times
+    truncate = None if args.full_length else args.truncate_length
+    field = [f for f in (args.field or "").split(".") if f] or None
+    if args.field is not None and not field:
+        raise ToolError(f"Invalid field value '{args.field}'")
+    keep = _filter_fn(args.filter_expr)
     with cli_node("echo") as node:
         type_name = args.type or wait_for_type(node, topic, args.timeout)
         if type_name is None:
@@ -387,20 +443,29 @@ def cmd_echo(args: argparse.Namespace) -> int:
             nonlocal got
             if limit is not None and got >= limit:
                 return
-            got += 1
-            if args.field:
-                value: Any = msg
-                for part in args.field.split("."):
+            value: Any = msg
+            for part in field or []:
+                try:
                     value = getattr(value, part)
-                sys.stdout.write(yaml.dump(_to_plain(value), default_flow_style=False, sort_keys=False))
-            else:
-                sys.stdout.write(message_to_yaml(msg))
-            sys.stdout.write("---\n")
+                except AttributeError as exc:
+                    raise ToolError(f"Invalid field '{'.'.join(field or [])}': {exc}") from exc
+            if keep is not None and not keep(value):
+                return
+            got += 1
+            ftype = msgfmt.field_type_of(msg, field) if field else None
+            if args.csv:
+                sys.stdout.write(msgfmt.to_csv(value, ftype, truncate, args.no_arr, args.no_str) + "\n")
+            elif msgfmt._is_msg(value):
+                text = msgfmt.to_yaml(value, ftype, truncate, args.no_arr, args.no_str, args.flow_style)
+                sys.stdout.write(text + "---\n")
+            else:  # a plain field, printed as its value (arrays as lists), as ros2 topic echo --field
+                sys.stdout.write(f"{msgfmt.to_plain(value, ftype, truncate, args.no_arr, args.no_str)}\n---\n")
             sys.stdout.flush()
 
         # give publishers a moment to be discovered so that the QoS can be matched to them
         spin_until(node, lambda: node.count_publishers(topic) > 0, min(args.spin_time, args.timeout or 1e9))
-        node.create_subscription(cls, topic, on_msg, qos_for_publishers(node, topic))
+        qos = qos_from_args(args) or adapted_qos(node, topic, args.qos_profile)
+        node.create_subscription(cls, topic, on_msg, qos)
         try:
             ok = spin_until(node, lambda: limit is not None and got >= limit, args.timeout)
         except KeyboardInterrupt:
@@ -409,6 +474,119 @@ def cmd_echo(args: argparse.Namespace) -> int:
             sys.stderr.write(f"timeout: no message on {topic} within {args.timeout} s\n")
             return 1
     return 0
+
+
+def cmd_type(args: argparse.Namespace) -> int:
+    topic = resolve_topic(args.topic)
+    with cli_node() as node:
+        types = settle_graph(node, lambda: topic_types(node, topic), args.spin_time, until=bool)
+    if not types:
+        sys.stderr.write(f"Unknown topic '{topic}'\n")
+        return 1
+    for t in types:
+        print(t)
+    return 0
+
+
+def cmd_find(args: argparse.Namespace) -> int:
+    with cli_node() as node:
+        topics = settle_graph(node, lambda: sorted((n, tuple(t)) for n, t in node.get_topic_names_and_types()),
+                              args.spin_time)
+    want = args.topic_type
+    if want.count("/") == 1:
+        want = want.replace("/", "/msg/")
+    found = [n for n, types in topics if want in types and (args.include_hidden_topics or not _hidden(n))]
+    if args.count_topics:
+        print(len(found))
+    else:
+        for n in found:
+            print(n)
+    return 0
+
+
+def _bytes_text(n: float, unit: str) -> str:
+    """ros2 topic bw's units: whole bytes, or kB / MB (10^3, 10^6) with two decimals."""
+    if unit == "B":
+        return f"{n:.0f} B"
+    return f"{n / (1e3 if unit == 'KB' else 1e6):.2f} {unit}"
+
+
+def _windowed(args: argparse.Namespace, on_raw: Callable[[Any, Any], None], report: Callable[[], None],
+              node: Any, topic: str, raw: bool) -> int:
+    type_name = wait_for_type(node, topic, args.timeout)
+    if type_name is None:
+        sys.stderr.write(f"timeout: no publisher of {topic} within {args.timeout} s\n")
+        return 1
+    cls = get_message(type_name)
+    spin_until(node, lambda: node.count_publishers(topic) > 0, args.spin_time)
+    node.create_subscription(cls, topic, lambda m: on_raw(node, m), adapted_qos(node, topic, "sensor_data"),
+                             raw=raw)
+    t_end = None if args.duration is None else time.monotonic() + args.duration
+    next_report = time.monotonic() + 1.0
+    try:
+        while t_end is None or time.monotonic() < t_end:
+            sleep_spin(node, next_report)
+            next_report += 1.0
+            report()
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def cmd_bw(args: argparse.Namespace) -> int:
+    """Received bandwidth over a window of messages (serialised sizes), printed once a second."""
+    topic = resolve_topic(args.topic)
+    times: list[float] = []
+    sizes: list[int] = []
+
+    def on_raw(_node: Any, data: bytes) -> None:
+        times.append(time.monotonic())
+        sizes.append(len(data))
+        del times[:-args.window], sizes[:-args.window]
+
+    def report() -> None:
+        if len(times) < 2:
+            return
+        span = time.monotonic() - times[0]
+        rate = sum(sizes) / span
+        unit = "B" if rate < 1000 else "KB" if rate < 1e6 else "MB"
+        mean = sum(sizes) / len(sizes)
+        print(f"{_bytes_text(rate, unit)}/s from {len(sizes)} messages\n\tMessage size mean: "
+              f"{_bytes_text(mean, unit)} min: {_bytes_text(min(sizes), unit)} max: {_bytes_text(max(sizes), unit)}",
+              flush=True)
+
+    with cli_node("bw") as node:
+        print(f"Subscribed to [{topic}]", flush=True)
+        return _windowed(args, on_raw, report, node, topic, raw=True)
+
+
+def cmd_delay(args: argparse.Namespace) -> int:
+    """Age of each message's header.stamp on arrival (this node's clock), printed once a second."""
+    topic = resolve_topic(args.topic)
+    delays: list[float] = []
+    fresh = [False]
+
+    def on_msg(node: Any, msg: Any) -> None:
+        if not hasattr(msg, "header"):
+            raise ToolError("msg does not have header")
+        now = node.get_clock().now().nanoseconds
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        delays.append((now - stamp) * 1e-9)
+        del delays[:-args.window]
+        fresh[0] = True
+
+    def report() -> None:
+        if not fresh[0]:
+            print("no new messages", flush=True)
+            return
+        fresh[0] = False
+        mean = sum(delays) / len(delays)
+        std = math.sqrt(sum((d - mean) ** 2 for d in delays) / len(delays))
+        print(f"average delay: {mean:.3f}\n\tmin: {min(delays):.3f}s max: {max(delays):.3f}s "
+              f"std dev: {std:.5f}s window: {len(delays)}", flush=True)
+
+    with cli_node("delay") as node:
+        return _windowed(args, on_msg, report, node, topic, raw=False)
 
 
 def cmd_pub(args: argparse.Namespace) -> int:
@@ -519,12 +697,45 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("echo", help="Output messages from a topic")
     p.add_argument("topic")
     p.add_argument("type", nargs="?", default=None, help="message type (default: discovered)")
+    add_qos_arguments(p, "sensor_data")
+    p.add_argument("--csv", action="store_true", help="Output all recursive fields separated by commas")
+    p.add_argument("--field", default=None, help="Echo a selected field of a message (e.g. pose.position)")
+    p.add_argument("-f", "--full-length", action="store_true", help="Output all elements of arrays and strings")
+    p.add_argument("-l", "--truncate-length", type=int, default=128,
+                   help="The length to truncate arrays, bytes, and strings to (default: %(default)s)")
+    p.add_argument("--no-arr", action="store_true", help="Don't print array fields of messages")
+    p.add_argument("--no-str", action="store_true", help="Don't print string fields of messages")
+    p.add_argument("--flow-style", action="store_true", help="Print collections in the flow style")
+    p.add_argument("--filter", dest="filter_expr", default=None,
+                   help="Python expression of m (the message) to filter the messages printed")
     p.add_argument("--once", action="store_true", help="Print the first message received and then exit")
-    p.add_argument("-n", type=int, default=None, metavar="N", help="Print N messages and then exit")
-    p.add_argument("--field", default=None, help="Echo a selected field of a message (e.g. position)")
+    p.add_argument("-n", "--times", type=int, default=None, metavar="N", help="Print N messages and then exit")
     p.add_argument("--timeout", type=float, default=None, help="give up after S seconds without a message")
     spin(p)
     p.set_defaults(func=cmd_echo)
+
+    p = sub.add_parser("type", help="Print a topic's type")
+    p.add_argument("topic")
+    spin(p)
+    p.set_defaults(func=cmd_type)
+
+    p = sub.add_parser("find", help="Output a list of available topics of a given type")
+    p.add_argument("topic_type")
+    p.add_argument("-c", "--count-topics", action="store_true", help="Only display the number of topics discovered")
+    p.add_argument("--include-hidden-topics", action="store_true", help="Consider hidden topics as well")
+    spin(p)
+    p.set_defaults(func=cmd_find)
+
+    for verb, func, text in (("bw", cmd_bw, "Display bandwidth used by topic"),
+                             ("delay", cmd_delay, "Display delay of topic from timestamp in header")):
+        p = sub.add_parser(verb, help=text)
+        p.add_argument("topic")
+        p.add_argument("-w", "--window", type=int, default=100 if verb == "bw" else 10000,
+                       help="window size, in # of messages (default %(default)s)")
+        p.add_argument("--duration", type=float, default=None, help="exit after S seconds")
+        p.add_argument("--timeout", type=float, default=None, help="give up after S seconds without a publisher")
+        spin(p)
+        p.set_defaults(func=func)
 
     p = sub.add_parser("pub", help="Publish a message to a topic")
     p.add_argument("topic")

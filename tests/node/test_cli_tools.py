@@ -5,6 +5,7 @@ each form documented in docs/cli.md. ROS domain key 260."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -15,7 +16,7 @@ from typing import Any
 
 import pytest
 
-from tests.support import PrivateRos, domain_id, ros_env, waiter
+from tests.support import PrivateRos, domain_id, ros_env, use_domain, waiter
 
 ROOT = Path(__file__).resolve().parents[2]
 DOMAIN_KEY = 260
@@ -36,6 +37,7 @@ class Graph:
         from std_msgs.msg import String
 
         self.domain = domain_id(DOMAIN_KEY)
+        use_domain()  # localhost discovery, like the CLI processes
         self.ros = PrivateRos(domain_id=self.domain)
         node = Node("talker", context=self.ros.context)
         self.node = self.ros.add(node)
@@ -78,6 +80,30 @@ def rc2(graph: Graph, *args: str, check: bool = True, **kw: Any) -> subprocess.C
                          capture_output=True, text=True, timeout=CLI_TIMEOUT_S, **kw)
     if check:
         assert res.returncode == 0, (args, res.stdout, res.stderr)
+    return res
+
+
+def tool(graph: Graph, *args: str, check: bool = True) -> subprocess.CompletedProcess[str]:
+    """``rc2 ARGS`` in this process (its own rclpy context, the graph's domain): no interpreter start-up."""
+    import contextlib
+    import io
+
+    from rc2_bringup import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    old = os.environ.get("ROS_DOMAIN_ID")
+    os.environ["ROS_DOMAIN_ID"] = str(graph.domain)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = cli.main(list(args))
+    finally:
+        if old is None:
+            os.environ.pop("ROS_DOMAIN_ID", None)
+        else:
+            os.environ["ROS_DOMAIN_ID"] = old
+    res = subprocess.CompletedProcess(list(args), code, out.getvalue(), err.getvalue())
+    if check:
+        assert code == 0, (args, res.stdout, res.stderr)
     return res
 
 
@@ -132,3 +158,98 @@ def test_sigterm_exits_143_quietly(graph: Graph, args: tuple[str, ...]) -> None:
     _, err = p.communicate(timeout=CLI_TIMEOUT_S)
     assert p.returncode == 128 + signal.SIGTERM
     assert "Traceback" not in err and "Exception" not in err, err
+
+
+# --- ros2-compatible forms (docs/cli.md) -----------------------------------------------------------
+
+
+def docs(out: str) -> list[str]:
+    return [d for d in out.split("---\n") if d.strip()]
+
+
+def test_echo_yaml_as_ros2(graph: Graph) -> None:
+    (doc,) = docs(tool(graph, "topic", "echo", "/js", "--once").stdout)
+    lines = doc.splitlines()
+    # block style, fields in definition order, arrays as YAML lists (ros2cli's message_to_yaml)
+    assert lines[:3] == ["header:", "  stamp:", "    sec: " + lines[2].split(": ")[1]]
+    assert lines[4:] == ["  frame_id: base", "name:", "- joint1", "- joint2", "position:",
+                         "- " + lines[9][2:], "- -0.5", "velocity:", "- 1.0", "- 2.0", "effort: []"]
+
+
+def test_echo_no_arr_no_str(graph: Graph) -> None:
+    (doc,) = docs(tool(graph, "topic", "echo", "/js", "--once", "--no-arr", "--no-str").stdout)
+    assert "  frame_id: '<string length: <4>>'" in doc
+    assert "name: '<sequence type: string, length: 2>'" in doc
+    assert "effort: '<sequence type: double, length: 0>'" in doc
+
+
+def test_echo_csv_times_field_filter(graph: Graph) -> None:
+    rows = tool(graph, "topic", "echo", "/js", "--csv", "-n", "3").stdout.splitlines()
+    assert len(rows) == 3
+    for row in rows:
+        # the empty effort array is an empty last field, as message_to_csv writes it
+        sec, nsec, frame, n1, n2, q1, q2, v1, v2, effort = row.split(",")
+        assert (nsec, frame, n1, n2, q2, v1, v2, effort) == ("0", "base", "joint1", "joint2", "-0.5", "1.0", "2.0", "")
+        assert float(q1) == pytest.approx(0.1 * int(sec), abs=1e-9)  # published as 0.1 * count
+    out = tool(graph, "topic", "echo", "/js", "--times", "2", "--field", "velocity").stdout
+    assert docs(out) == ["[1.0, 2.0]\n"] * 2
+    out = tool(graph, "topic", "echo", "/js", "--once", "--field", "header.stamp.sec", "--filter", "m % 5 == 0").stdout
+    assert int(docs(out)[0]) % 5 == 0
+    out = tool(graph, "topic", "echo", "/chat", "--once", "--filter", "m.data.endswith('0')").stdout
+    assert docs(out)[0].startswith("data: hello") and docs(out)[0].strip().endswith("0")
+
+
+def test_echo_qos_flags(graph: Graph) -> None:
+    out = tool(graph, "topic", "echo", "/chat", "--once", "--qos-reliability", "best_effort", "--qos-depth", "3",
+              "--qos-history", "keep_last", "--qos-durability", "volatile").stdout
+    assert docs(out)[0].startswith("data: hello")
+    # a reliable subscription, a transient-local one: the publisher is volatile, so no match (ros2 too)
+    res = tool(graph, "topic", "echo", "/chat", "--once", "--qos-durability", "transient_local",
+              "--qos-reliability", "reliable", "--timeout", "2", check=False)
+    assert res.returncode == 1 and res.stdout == ""
+
+
+def test_topic_type_find_info_verbose(graph: Graph) -> None:
+    assert tool(graph, "topic", "type", "/js").stdout == "sensor_msgs/msg/JointState\n"
+    assert tool(graph, "topic", "find", "sensor_msgs/msg/JointState").stdout == "/js\n"
+    found = tool(graph, "topic", "find", "std_msgs/String", "-c").stdout
+    assert found == f"{1 + len(EXTRA_TOPICS)}\n"
+    info = tool(graph, "topic", "info", "/chat", "-v").stdout
+    assert info.startswith("Type: std_msgs/msg/String\n\nPublisher count: 1\n\nNode name: talker\n")
+    assert "  Lifespan: Infinite\n  Deadline: Infinite\n" in info
+    assert "  Liveliness lease duration: Infinite\n" in info
+
+
+def test_topic_bw_and_delay(graph: Graph) -> None:
+    out = tool(graph, "topic", "bw", "/chat", "--duration", "2.5").stdout
+    assert out.startswith("Subscribed to [/chat]\n")
+    # "hello NN" in CDR: 4-byte encapsulation + 4-byte length + 8 or 9 chars + NUL = 17-18 bytes, padded
+    sizes = re.findall(r"Message size mean: (\d+) B min: (\d+) B max: (\d+) B", out)
+    assert sizes and all(16 <= int(x) <= 24 for x in sizes[-1]), out
+    rate = float(re.findall(r"([\d.]+) B/s from", out)[-1])
+    assert CHAT_HZ * 16 * 0.5 < rate < CHAT_HZ * 24 * 1.5, out  # jitter of a loaded machine
+    out = tool(graph, "topic", "delay", "/js", "--duration", "2.5").stdout
+    # stamps are the publish count (1, 2, ... s since 1970): the delay is about the wall clock time
+    delay = float(re.findall(r"average delay: ([\d.]+)", out)[-1])
+    assert abs(delay - time.time()) < 3600.0, out
+
+
+def test_param_set_describe_load_delete(graph: Graph, tmp_path: Path) -> None:
+    assert tool(graph, "param", "set", "/talker", "rate_hz", "250.0").stdout == "Set parameter successful\n"
+    assert tool(graph, "param", "get", "/talker", "rate_hz").stdout == "Double value is: 250.0\n"
+    bad = tool(graph, "param", "set", "/talker", "rate_hz", "fast", check=False)
+    assert bad.returncode == 1 and bad.stderr.startswith("Setting parameter failed")
+    desc = tool(graph, "param", "describe", "/talker", "gains.kp", "label").stdout
+    assert desc == ("Parameter name: gains.kp\n  Type: double array\n  Constraints:\n"
+                    "Parameter name: label\n  Type: string\n  Constraints:\n")
+    f = tmp_path / "p.yaml"
+    f.write_text("/talker:\n  ros__parameters:\n    gains:\n      kp: [5.0, 6.0]\n    label: xyz\n")
+    out = tool(graph, "param", "load", "/talker", str(f)).stdout
+    assert out == "Set parameter gains.kp successful\nSet parameter label successful\n"
+    assert list(graph.node.get_parameter("gains.kp").value) == [5.0, 6.0]
+    assert graph.node.get_parameter("label").value == "xyz"
+    dump = tool(graph, "param", "dump", "/talker").stdout
+    assert "    gains:\n      kp:\n      - 5.0\n      - 6.0\n" in dump
+    # a declared parameter cannot be deleted unless dynamic typing allows it (rclpy refuses)
+    res = tool(graph, "param", "delete", "/talker", "label", check=False)
+    assert res.returncode == 1 and res.stderr.startswith("Deleting parameter failed")

@@ -31,6 +31,9 @@ class LaggingGraph:
     def _late(self) -> bool:
         return time.monotonic() - self.t0 >= self.lag_s
 
+    def get_fully_qualified_name(self) -> str:
+        return "/_rc2_topic"
+
     def get_node_names_and_namespaces(self) -> list[tuple[str, str]]:
         return [("_rc2_topic", "/"), ("sim", "/")]
 
@@ -75,6 +78,12 @@ def test_graph_complete_flags_unknown_endpoint_owners() -> None:
     g = LaggingGraph(0.0)
     assert graph_complete(g)
     g.get_publishers_info_by_topic = lambda topic: [Info("_NODE_NAME_UNKNOWN_", "_NODE_NAMESPACE_UNKNOWN_")]  # type: ignore[method-assign]
+    assert not graph_complete(g)
+
+
+def test_a_graph_of_this_node_alone_is_not_complete() -> None:
+    g = LaggingGraph(0.0)
+    g.get_node_names_and_namespaces = lambda: [("_rc2_topic", "/")]  # type: ignore[method-assign]
     assert not graph_complete(g)
 
 
