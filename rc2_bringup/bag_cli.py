@@ -2,6 +2,7 @@
 
     rc2 bag record [-o DIR] [-s mcap|sqlite3] [-a | TOPIC ...]
     rc2 bag info DIR
+    rc2 bag play DIR [-r RATE] [-l] [--topics T ...] [--clock [HZ]]
     rc2 bag plot DIR TOPIC FIELD [FIELD ...] -o out.png [--x header|receive|auto]
     rc2 bag reindex DIR
 
@@ -18,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from rc2_bringup.bagio import Bag, BagError, open_bag, reindex
+from rc2_bringup.topic_cli import ToolError
 
 PROG = "rc2 bag"
 
@@ -36,29 +38,45 @@ def _when(ns: int) -> str:
     return f"{dt.strftime('%b %e %Y %H:%M:%S')}.{nsec:09d} ({sec}.{nsec:09d})"
 
 
-def info_text(bag: Bag) -> str:
-    """The ``ros2 bag info`` report of an open bag."""
+def ros_distro(bag: Bag) -> str:
+    """``ros_distro`` of the bag's metadata.yaml ("unknown" when absent, as ros2 bag info says)."""
+    meta = Path(bag.path) / "metadata.yaml"
+    try:
+        import yaml
+
+        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+        return str(info.get("ros_distro") or "unknown")
+    except (OSError, KeyError, TypeError, ValueError):
+        return "unknown"
+
+
+def info_text(bag: Bag, only_topics: bool = False) -> str:
+    """The ``ros2 bag info`` (Jazzy) report of an open bag: the same fields in the same layout."""
     files = bag.files
     size = sum(f.stat().st_size for f in files)
+    pad = " " * 19
+    names = [f.name for f in files] or [""]
     lines = [
         "",
-        f"Files:             {', '.join(f.name for f in files)}",
+        f"Files:             {names[0]}",
+        *[pad + n for n in names[1:]],
         f"Bag size:          {_size(size)}",
         f"Storage id:        {bag.storage_id}",
+        f"ROS Distro:        {ros_distro(bag)}",
         f"Duration:          {bag.duration_s:.9f}s",
         f"Start:             {_when(bag.start_ns)}",
         f"End:               {_when(bag.end_ns)}",
         f"Messages:          {bag.message_count}",
     ]
     topics = bag.topics
-    width = max((len(t) for t in topics), default=0)
     for i, (name, (msgtype, count)) in enumerate(topics.items()):
-        head = "Topic information: " if i == 0 else " " * 19
-        lines.append(f"{head}Topic: {name.ljust(width)} | Type: {msgtype} | Count: {count} | "
-                     "Serialization Format: cdr")
+        head = "Topic information: " if i == 0 else pad
+        lines.append(f"{head}Topic: {name} | Type: {msgtype} | Count: {count} | Serialization Format: cdr")
     if not topics:
         lines.append("Topic information: ")
-    lines += ["Service:           0", "Service information: ", ""]
+    if not only_topics:
+        lines += ["Service:           0", "Service information: "]
+    lines.append("")
     return "\n".join(lines)
 
 
@@ -107,7 +125,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
 
 def _cmd_info(args: argparse.Namespace) -> int:
     with open_bag(args.bag) as bag:
-        sys.stdout.write(info_text(bag) + "\n")
+        sys.stdout.write(info_text(bag, only_topics=args.topic_name) + "\n")
     return 0
 
 
@@ -134,7 +152,7 @@ def _cmd_reindex(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="rosbag2 tools (MCAP or sqlite3 bags)")
-    sub = p.add_subparsers(dest="command", metavar="{record,info,plot,reindex}")
+    sub = p.add_subparsers(dest="command", metavar="{record,info,play,plot,reindex}")
     sub.required = True
 
     r = sub.add_parser("record", help="record topics into a new bag (Ctrl-C to stop)",
@@ -150,7 +168,15 @@ def parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="print a bag's topics, types, counts and duration",
                        description="Print a bag's files, size, storage, duration, topics and counts.")
     i.add_argument("bag", metavar="DIR", help="bag directory (or one .mcap/.db3 file)")
+    i.add_argument("-t", "--topic-name", action="store_true", help="only display topic names, types and counts")
     i.set_defaults(func=_cmd_info)
+
+    from rc2_bringup import bag_play
+
+    y = sub.add_parser("play", help="replay a bag into the live graph (recorded QoS and timing)",
+                       description=(bag_play.__doc__ or "").split("\n\n")[0])
+    bag_play.add_arguments(y)
+    y.set_defaults(func=bag_play.main_args)
 
     pl = sub.add_parser("plot", help="plot message fields against time into a PNG",
                         description="Plot FIELDs of TOPIC against time, one subplot per field, e.g. "
@@ -185,6 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(ns.func(ns))
     except BagError as exc:
+        sys.stderr.write(f"{PROG} {ns.command}: {exc}\n")
+        return 1
+    except ToolError as exc:
         sys.stderr.write(f"{PROG} {ns.command}: {exc}\n")
         return 1
 

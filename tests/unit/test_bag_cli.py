@@ -32,6 +32,12 @@ def test_info_lists_topics_types_counts_and_duration(bag_dir: Path, capsys: pyte
     assert bag_cli.main(["info", str(bag_dir)]) == 0
     out = capsys.readouterr().out
     assert "Storage id:        mcap" in out
+    # the fields of ros2 bag info (Jazzy), in its order; rosbags' writer names itself as the distro
+    heads = [ln[:19] for ln in out.splitlines() if ln and not ln.startswith(" ")]
+    assert heads == ["Files:             ", "Bag size:          ", "Storage id:        ", "ROS Distro:        ",
+                     "Duration:          ", "Start:             ", "End:               ", "Messages:          ",
+                     "Topic information: ", "Service:           ", "Service information"]
+    assert "ROS Distro:        rosbags" in out
     assert "Messages:          560" in out
     # the first and the last message are Strings, received at +3 ns and at 900 ms + 3 ns
     assert "Duration:          0.900000000s" in out
