@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -152,6 +153,16 @@ class Run:
         self.close()
 
 
+def _default_signals() -> None:
+    """In the child: SIGINT and SIGTERM handled by default and not blocked. A caller that ignores
+    or blocks them (a Ray worker thread, a background job) would otherwise pass that down to every
+    node (dispositions SIG_IGN and the signal mask survive exec), and the launcher's SIGINT could
+    not stop them."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
 def launch(scenario: str | os.PathLike[str], set: Mapping[str, Any] | None = None,
            duration: float | None = None, record: str | os.PathLike[str] | bool | None = True,
            wall_timeout: float | None = None, env: Mapping[str, str] | None = None,
@@ -189,5 +200,5 @@ def launch(scenario: str | os.PathLike[str], set: Mapping[str, Any] | None = Non
     full_env.update(env or {})
     t0 = time.monotonic()
     proc = subprocess.run(argv, env=full_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                          check=False)
+                          check=False, preexec_fn=_default_signals)
     return Run(str(scenario), proc.returncode, proc.stdout, bag_dir, time.monotonic() - t0)

@@ -21,6 +21,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("rc2_bringup.bench", "benchmarks: sim | lockstep | control | collision"),
     "demo": ("rc2_bringup.demo", "run the main demo and leave a bag and PNG plots"),
     "scenarios": ("rc2_bringup.scenario", "list the scenarios in config/scenarios"),
+    "sweep": ("rc2_bringup.sweep", "run a scenario over a parameter grid: one bag per run, metrics table + plot"),
 }
 
 USAGE = "usage: rc2 [-h] COMMAND [ARGS...]\n\nrc2: Robotics 2 as ROS 2 nodes.\n\ncommands:\n"
