@@ -5,6 +5,7 @@
     rc2 bag play DIR [-r RATE] [-l] [--topics T ...] [--clock [HZ]]
     rc2 bag plot DIR TOPIC FIELD [FIELD ...] -o out.png [--x header|receive|auto]
     rc2 bag reindex DIR
+    rc2 bag add-tf DIR --robot NAME
 
 References: issue 3 (recorder and bag tools); ``ros2 bag`` command line of ROS 2 Jazzy.
 """
@@ -152,7 +153,7 @@ def _cmd_reindex(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="rosbag2 tools (MCAP or sqlite3 bags)")
-    sub = p.add_subparsers(dest="command", metavar="{record,info,play,plot,reindex}")
+    sub = p.add_subparsers(dest="command", metavar="{record,info,play,plot,reindex,add-tf}")
     sub.required = True
 
     r = sub.add_parser("record", help="record topics into a new bag (Ctrl-C to stop)",
@@ -177,6 +178,13 @@ def parser() -> argparse.ArgumentParser:
                        description=(bag_play.__doc__ or "").split("\n\n")[0])
     bag_play.add_arguments(y)
     y.set_defaults(func=bag_play.main_args)
+
+    from rc2_bringup import bag_tf
+
+    a = sub.add_parser("add-tf", help="add /tf, /tf_static and /robot_description (forward kinematics)",
+                       description=(bag_tf.__doc__ or "").split("\n\n")[0])
+    bag_tf.add_arguments(a)
+    a.set_defaults(func=bag_tf.main_args)
 
     pl = sub.add_parser("plot", help="plot message fields against time into a PNG",
                         description="Plot FIELDs of TOPIC against time, one subplot per field, e.g. "
