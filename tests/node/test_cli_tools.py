@@ -253,3 +253,21 @@ def test_param_set_describe_load_delete(graph: Graph, tmp_path: Path) -> None:
     # a declared parameter cannot be deleted unless dynamic typing allows it (rclpy refuses)
     res = tool(graph, "param", "delete", "/talker", "label", check=False)
     assert res.returncode == 1 and res.stderr.startswith("Deleting parameter failed")
+
+
+def test_echo_truncation_and_flow_style(graph: Graph) -> None:
+    (doc,) = docs(tool(graph, "topic", "echo", "/js", "--once", "-l", "1", "--flow-style").stdout)
+    # flow style, each array cut after one element with '...', strings after one character
+    assert re.fullmatch(r"\{header: \{stamp: \{sec: \d+, nanosec: 0\}, frame_id: b\.\.\.\}, "
+                        r"name: \[j\.\.\., '\.\.\.'\], position: \[[\d.]+, '\.\.\.'\], "
+                        r"velocity: \[1\.0, '\.\.\.'\], effort: \[\]\}\n", doc), doc
+    (doc,) = docs(tool(graph, "topic", "echo", "/chat", "--once", "-l", "2", "--full-length").stdout)
+    assert doc.startswith("data: hello ")  # --full-length wins over --truncate-length
+
+
+def test_node_info_and_param_list_types(graph: Graph) -> None:
+    info = tool(graph, "node", "info", "/talker").stdout
+    assert info.startswith("/talker\n  Subscribers:\n")
+    assert "    /chat: std_msgs/msg/String\n" in info.split("  Publishers:")[1]
+    out = tool(graph, "param", "list", "/talker", "--param-type").stdout
+    assert "  gains.kp (type: double array)\n" in out and "  label (type: string)\n" in out
