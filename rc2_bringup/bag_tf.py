@@ -99,16 +99,40 @@ def add_tf(bag_path: str | Path, robot: str, output: str | Path | None = None,
     urdf_text = Path(model.urdf_path).read_text()
     root, links = urdf_links(urdf_text)
     links = [n for n in links if n in model.frame_names]
-    store = typestore()
-    TFMessage = store.types["tf2_msgs/msg/TFMessage"]
-    String = store.types["std_msgs/msg/String"]
-    dst = Path(output) if output is not None else src.with_name(src.name + ".add-tf.tmp")
+    # in place: written under a temporary parent with the bag's own name (rosbags names the storage
+    # file after its directory), then swapped in
+    tmp_parent = src.with_name(f".{src.name}.add-tf")
+    dst = Path(output) if output is not None else tmp_parent / src.name
     if dst.exists():
         raise BagError(f"{dst} exists")
     with open_bag(src) as bag:
-        reader = bag._reader
-        if any(c.topic in NEW_TOPICS for c in reader.connections):
+        if any(c.topic in NEW_TOPICS for c in bag._reader.connections):
             raise BagError(f"{src} already has {', '.join(t for t in NEW_TOPICS if t in bag.topics)}")
+    if output is None:
+        shutil.rmtree(tmp_parent, ignore_errors=True)  # left by an add-tf that was killed
+        tmp_parent.mkdir()
+    try:
+        _rewrite(src, dst, model, urdf_text, root, links, joint_states)
+    except BaseException:
+        shutil.rmtree(tmp_parent if output is None else dst, ignore_errors=True)
+        raise
+    if output is None:
+        backup = src.with_name(f".{src.name}.add-tf.orig")
+        src.rename(backup)
+        dst.rename(src)
+        shutil.rmtree(backup)
+        shutil.rmtree(tmp_parent)
+        return src
+    return dst
+
+
+def _rewrite(src: Path, dst: Path, model: Any, urdf_text: str, root: str, links: list[str],
+             joint_states: str) -> None:
+    store = typestore()
+    TFMessage = store.types["tf2_msgs/msg/TFMessage"]
+    String = store.types["std_msgs/msg/String"]
+    with open_bag(src) as bag:
+        reader = bag._reader
         js = bag.joint_states(joint_states)
         plugin = StoragePlugin.MCAP if bag.storage_id == "mcap" else StoragePlugin.SQLITE3
         writer = Writer(dst, version=METADATA_VERSION, storage_plugin=plugin)
@@ -145,13 +169,6 @@ def add_tf(bag_path: str | Path, robot: str, output: str | Path | None = None,
                     writer.write(c_tf, t, store.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
         finally:
             writer.close()
-    if output is None:
-        backup = src.with_name(src.name + ".add-tf.orig")
-        src.rename(backup)
-        dst.rename(src)
-        shutil.rmtree(backup)
-        return src
-    return dst
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

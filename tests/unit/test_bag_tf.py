@@ -47,6 +47,8 @@ def test_frames_equal_fk(bag: Path) -> None:
     with open_bag(bag) as b:
         before = b.raw_messages("/joint_states")
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 0
+    # rewritten in place: the same directory and file names, nothing left beside it
+    assert sorted(p.name for p in bag.parent.iterdir()) == ["bag"] and (bag / "bag.mcap").is_file()
     model = RobotModel.from_robot("planar_2r")
     with open_bag(bag) as b:
         assert b.raw_messages("/joint_states") == before  # every original message, byte for byte
