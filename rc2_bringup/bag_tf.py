@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin
 
-from rc2_bringup.bagio import METADATA_VERSION, BagError, open_bag, typestore
+from rc2_bringup.bagio import METADATA_VERSION, BagError, JazzyWriter, open_bag, typestore
 
 WORLD_FRAME = "world"
 LATCHED = Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, QosTime(0, 0),
@@ -135,7 +135,7 @@ def _rewrite(src: Path, dst: Path, model: Any, urdf_text: str, root: str, links:
         reader = bag._reader
         js = bag.joint_states(joint_states)
         plugin = StoragePlugin.MCAP if bag.storage_id == "mcap" else StoragePlugin.SQLITE3
-        writer = Writer(dst, version=METADATA_VERSION, storage_plugin=plugin)
+        writer = JazzyWriter(dst, version=METADATA_VERSION, storage_plugin=plugin)
         writer.open()
         try:
             conns = {}

@@ -42,7 +42,7 @@ from rosbags.interfaces import (
     MessageDefinition,
     MessageDefinitionFormat,
 )
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, Writer
 from rosbags.rosbag2.enums import CompressionMode
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
@@ -63,6 +63,32 @@ JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 
 class BagError(Exception):
     """A bag cannot be opened, read or rebuilt; the message says which bag and why."""
+
+
+ROS_DISTRO: Final = "jazzy"
+
+
+class JazzyWriter(Writer):
+    """rosbags' Writer whose metadata names the distro as rosbag2 Jazzy does (``ros_distro: jazzy``).
+
+    rosbags writes ``ros_distro: rosbags`` into metadata.yaml and into the MCAP's embedded
+    metadata; this writer writes ``jazzy`` in both. (The type hash of each topic is in
+    metadata.yaml's ``type_description_hash`` already; rosbags cannot add rosbag2's
+    ``topic_type_hash`` to the MCAP channel records.)
+    """
+
+    def close(self) -> None:
+        storage = self.storage
+        if storage is not None:
+            inner = storage.close
+
+            def close_storage(version: int, metadata: str) -> None:
+                inner(version, metadata.replace("ros_distro: rosbags", f"ros_distro: {ROS_DISTRO}"))
+
+            storage.close = close_storage  # type: ignore[method-assign]
+        super().close()
+        text = self.metapath.read_text()
+        self.metapath.write_text(text.replace("ros_distro: rosbags", f"ros_distro: {ROS_DISTRO}"))
 
 
 _TYPESTORE: Typestore | None = None

@@ -50,6 +50,9 @@ def test_frames_equal_fk(bag: Path) -> None:
     # rewritten in place: the same directory and file names, nothing left beside it
     assert sorted(p.name for p in bag.parent.iterdir()) == ["bag"] and (bag / "bag.mcap").is_file()
     model = RobotModel.from_robot("planar_2r")
+    # metadata as rosbag2 Jazzy writes it, in metadata.yaml and in the MCAP's own metadata record
+    assert "ros_distro: jazzy" in (bag / "metadata.yaml").read_text()
+    assert b"ros_distro: jazzy" in (bag / "bag.mcap").read_bytes()
     with open_bag(bag) as b:
         assert b.raw_messages("/joint_states") == before  # every original message, byte for byte
         assert b.topics["/tf"] == ("tf2_msgs/msg/TFMessage", N_STATES)
