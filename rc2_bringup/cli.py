@@ -42,13 +42,13 @@ def main(argv: list[str] | None = None) -> int:
     if name not in SUBCOMMANDS:
         sys.stderr.write(f"rc2: unknown command '{name}'\n\n{_usage()}")
         return 2
-    from rc2_bringup.cliexit import run_quietly
+    from rc2_bringup.cliexit import NODE_COMMANDS, run_quietly
 
     def run() -> int:
         module = importlib.import_module(SUBCOMMANDS[name][0])
         return int(module.main(rest) or 0)
 
-    return run_quietly(run)
+    return run_quietly(run, handle_signals=name not in NODE_COMMANDS)
 
 
 if __name__ == "__main__":

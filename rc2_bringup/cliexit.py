@@ -15,8 +15,9 @@ stdout closed (EPIPE)      141
 
 :func:`run_quietly` wraps a command's ``main``. Python-level handlers for SIGTERM and SIGHUP raise
 :class:`Terminated` (a ``SystemExit``), so ``finally`` blocks still run: nodes are destroyed and
-files closed. A command that installs its own handlers (the launcher, the recorder) replaces these
-for its lifetime. Short-lived CLI nodes init rclpy without its signal handlers
+files closed. A command that installs its own handlers (the recorder) replaces these for its
+lifetime; the commands that run nodes under rclpy's handlers (:data:`NODE_COMMANDS`) get none.
+Short-lived CLI nodes init rclpy without its signal handlers
 (:func:`rc2_bringup.topic_cli.cli_node`), so that rclpy cannot turn a SIGTERM into an
 ``ExternalShutdownException`` traceback.
 """
@@ -30,6 +31,10 @@ from collections.abc import Callable
 from types import FrameType
 
 EPIPE_STATUS = 128 + signal.SIGPIPE
+
+# commands that run ROS nodes with rclpy's own signal handling (which chains to a Python handler
+# installed before it and would turn its clean SIGTERM exit into 143): no SIGTERM/SIGHUP handler
+NODE_COMMANDS = frozenset({"sim", "launch", "demo"})
 
 
 class Terminated(SystemExit):
@@ -65,9 +70,15 @@ def install_handlers() -> dict[int, object]:
     return old
 
 
-def run_quietly(main: Callable[[], int | None]) -> int:
-    """Run ``main()`` and return its status, or 128 + N after signal N / a closed stdout."""
-    install_handlers()
+def run_quietly(main: Callable[[], int | None], handle_signals: bool = True) -> int:
+    """Run ``main()`` and return its status, or 128 + N after signal N / a closed stdout.
+
+    Args:
+        main: the command.
+        handle_signals: install the SIGTERM / SIGHUP handlers (False for :data:`NODE_COMMANDS`).
+    """
+    if handle_signals:
+        install_handlers()
     try:
         try:
             status = int(main() or 0)
