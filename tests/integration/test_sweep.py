@@ -55,7 +55,8 @@ def oracle(bag_dir: Path) -> tuple[float, float]:
         js, ref = bag.joint_states("/joint_states"), bag.joint_states("controller/reference")
         pos = {s: q for s, q in zip(js.stamp_ns.tolist(), js.position)}
         e = np.array([r - pos[s] for s, r in zip(ref.stamp_ns.tolist(), ref.position) if s in pos])
-    assert len(e) == len(js)  # every state has its reference
+    # most states have their reference in the bag (a bag can still lose some under load: issue 10)
+    assert len(e) >= 0.9 * len(js), (len(e), len(js))
     return math.sqrt(float(np.mean(e**2))), float(np.linalg.norm(e[-1]))
 
 
