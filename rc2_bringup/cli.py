@@ -23,6 +23,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "scenarios": ("rc2_bringup.scenario", "list the scenarios in config/scenarios"),
     "course": ("rc2_bringup.course_cli", "the course atlas: items -> code, test, scenario (rc2 course QUERY)"),
     "identify": ("rc2_bringup.identify_cli", "identify the base dynamic parameters from a bag (002 §6)"),
+    "sweep": ("rc2_bringup.sweep", "run a scenario over a parameter grid: one bag per run, metrics table + plot"),
 }
 
 USAGE = "usage: rc2 [-h] COMMAND [ARGS...]\n\nrc2: Robotics 2 as ROS 2 nodes.\n\ncommands:\n"
@@ -43,9 +44,13 @@ def main(argv: list[str] | None = None) -> int:
     if name not in SUBCOMMANDS:
         sys.stderr.write(f"rc2: unknown command '{name}'\n\n{_usage()}")
         return 2
-    module = importlib.import_module(SUBCOMMANDS[name][0])
-    result = module.main(rest)
-    return int(result or 0)
+    from rc2_bringup.cliexit import NODE_COMMANDS, run_quietly
+
+    def run() -> int:
+        module = importlib.import_module(SUBCOMMANDS[name][0])
+        return int(module.main(rest) or 0)
+
+    return run_quietly(run, handle_signals=name not in NODE_COMMANDS)
 
 
 if __name__ == "__main__":
