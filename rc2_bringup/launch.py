@@ -57,6 +57,7 @@ RECORDER_MODULE = "rc2_bringup.recorder"
 PROGRESS_EVERY_WALL_S = 2.0
 POLL_S = 0.02
 GRAPH_GRACE_S = 20.0  # wall s: end at the duration even if some node was never discovered
+RECORDER_COMPLETE_TIMEOUT_S = 15.0  # wall s: at most this long for the recorder to report the last steps
 RUN_DIR_PREFIX = "rc2-launch-"  # temporary run directories: rc2-launch-PID-XXXX
 
 
@@ -183,7 +184,18 @@ class GraphMonitor:
                 if self.first_clock is None and topic == self.topics[0]:
                     self.first_clock = (self.clocks[topic], time.monotonic())
 
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self.recorder_values: dict[str, str] = {}  # the recorder's latest /diagnostics key/values
+
+        def on_diag(msg: Any) -> None:
+            for st in msg.status:
+                if st.name == "recorder":
+                    with self._lock:
+                        self.recorder_values = {kv.key: kv.value for kv in st.values}
+
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # matches any publisher
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", on_diag, qos)
         for topic in self.topics:
             self.node.create_subscription(Clock, topic, functools.partial(on_clock, topic), qos)
         self.executor = SingleThreadedExecutor(context=self.context)
@@ -197,6 +209,12 @@ class GraphMonitor:
                 self.executor.spin_once(timeout_sec=0.05)
         except Exception:  # shutdown races end the thread quietly
             pass
+
+    def recorder_stamps(self) -> dict[str, int]:
+        """The recorder's latest header stamp per tracked topic [ns] (from its /diagnostics)."""
+        with self._lock:
+            return {k.removeprefix("last_stamp_ns "): int(v) for k, v in self.recorder_values.items()
+                    if k.startswith("last_stamp_ns ") and v.lstrip("-").isdigit()}
 
     def sim_time_s(self) -> float | None:
         """The latest time of the slowest clock (None until every clock topic has been heard)."""
@@ -338,6 +356,10 @@ class Launcher:
                 rec_params["subscribe_last"] = last
             if self.t_end is not None:
                 rec_params["final_stamp_s"] = self.t_end
+            tracked = [t for sp in self.sims if sp.lockstep for t in (sp.command_topic, *sp.peer_topics)
+                       if self.sc.records_topic(t)]
+            if tracked:
+                rec_params["track_topics"] = tracked
             specs.insert(0, NodeSpec(module="recorder", name="recorder", parameters=rec_params))
             plans["/recorder"] = rec_params
         for spec in specs:
@@ -490,6 +512,7 @@ class Launcher:
                     self.log("warning: duration reached before every node was discovered")
                 self._note_rtf(t_sim, now)
                 self.log(f"duration reached: sim time {t_sim:.3f} s after {now - t_run:.2f} s wall, {self.rtf}")
+                self._wait_recorder_complete()
                 return self._shutdown(0)
             if now - last_progress >= PROGRESS_EVERY_WALL_S:
                 last_progress = now
@@ -501,6 +524,41 @@ class Launcher:
                 self.log(f"error: wall timeout after {self.wall_timeout_s:g} s, {shown} of {sc.duration:g} s")
                 return self._shutdown(1)
             time.sleep(POLL_S)
+
+    def _wait_recorder_complete(self, timeout_s: float = RECORDER_COMPLETE_TIMEOUT_S) -> None:
+        """Before any node stops: wait until the recorder has received the last step of every lockstep topic.
+
+        A publisher that exits takes its unacknowledged samples with it, so the nodes are stopped only once
+        the recorder reports (in its /diagnostics) the last state and the last answers; bounded, and what
+        is still missing then is found by the bag check.
+        """
+        if self.monitor is None or self.bag_dir is None or self.sc.record is None:
+            return
+        from rc2_core.timebase import step_ns
+
+        want: dict[str, int] = {}
+        for sp in self.sims:
+            if not sp.lockstep:
+                continue
+            if self.sc.records_topic(sp.state_topic):
+                want[sp.state_topic] = step_ns(sp.final_k, sp.rate_hz)
+            for t in (sp.command_topic, *sp.peer_topics):
+                if self.sc.records_topic(t):
+                    want[t] = step_ns(max(sp.final_k - 1, 0), sp.rate_hz)
+        if not want:
+            return
+        deadline = time.monotonic() + timeout_s
+        said = False
+        while time.monotonic() < deadline and not self.interrupts:
+            got = self.monitor.recorder_stamps()
+            late = [t for t, ns in want.items() if got.get(t, -1) < ns]
+            if not late:
+                return
+            if not said and time.monotonic() > deadline - timeout_s + 1.0:
+                self.log(f"waiting for the recorder to receive the last steps of {', '.join(late)}")
+                said = True
+            time.sleep(POLL_S)
+        self.log("warning: the recorder did not report the last steps in time; the bag check will tell")
 
     def _note_rtf(self, t_sim: float | None, now: float) -> None:
         first = self.monitor.first_clock if self.monitor is not None else None

@@ -30,6 +30,10 @@ def _ignore_sigint() -> None:
     """preexec_fn: the child starts with SIGINT ignored (inherited through exec), so that a Ctrl-C that
     lands while Python itself is still starting cannot kill it with a traceback; the runner takes over."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # and with SIGTERM in its default disposition and both unblocked, whatever the launcher inherited
+    # (a launcher started by a worker pool may have them ignored or blocked)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
 
 
 class OutputSink:

@@ -43,7 +43,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 
 from rc2_bringup.bagcheck import header_stamp_ns
-from rc2_bringup.bagio import METADATA_VERSION, typestore
+from rc2_bringup.bagio import METADATA_VERSION, JazzyWriter, typestore
 from rc2_core import rosutil
 from rc2_core.rosutil import param
 
@@ -73,6 +73,9 @@ class RecorderParams:
     subscribe_last_grace_s: float = param(20.0, "with a topic list, wait at most this long for every listed topic "
                                           "to have a publisher before subscribing the subscribe_last topics anyway "
                                           "[s, wall]", low=0.0, high=3600.0)
+    track_topics: tuple[str, ...] = param((), "recorded topics whose latest header stamp is reported in /diagnostics "
+                                          "('last_stamp_ns TOPIC'), with the subscribe_last ones: rc2 launch waits "
+                                          "for the last step of each before it stops the nodes")
     final_stamp_s: float = param(-1.0, "on stop, drain until each subscribe_last topic has delivered a message "
                                  "stamped at least this (the run's last step, set by rc2 launch) or drain_timeout_s "
                                  "passed [s] (< 0 = no such wait)")
@@ -139,6 +142,7 @@ class RecorderNode(Node):
         self.output = Path(p.output or default_output()).absolute()
         self._wanted = {self._resolve(t) for t in p.topics}
         self._last_topics = {self._resolve(t) for t in p.subscribe_last if t}
+        self._tracked = self._last_topics | {self._resolve(t) for t in p.track_topics if t}
         self._quiet_discoveries = 0  # record-all mode: discoveries in a row that found no new topic
         self._t0 = time.monotonic()
         self.last_stamp_ns: dict[str, int] = {}  # latest header stamp seen per subscribe_last topic
@@ -146,7 +150,7 @@ class RecorderNode(Node):
         self.exit_status = 0
         self._writer: Writer | None = None
         try:
-            writer = Writer(self.output, version=METADATA_VERSION, storage_plugin=STORAGES[p.storage])
+            writer = JazzyWriter(self.output, version=METADATA_VERSION, storage_plugin=STORAGES[p.storage])
             writer.open()
             self._writer = writer
         except (WriterError, OSError) as exc:
@@ -239,7 +243,7 @@ class RecorderNode(Node):
                                f"{qos.durability.name.lower()})")
 
     def _callback_for(self, topic: str, conn: Any) -> Callable[[bytes], None]:
-        if topic in self._last_topics:
+        if topic in self._tracked:
             self.last_stamp_ns[topic] = -1
 
             def tracked(data: bytes) -> None:
@@ -294,6 +298,7 @@ class RecorderNode(Node):
         values = {"messages": self.written, "flushed": self.flushed, "topics": len(self._subs),
                   "output": str(self.output)}
         values.update({f"count {t}": n for t, n in sorted(self.counts.items())})
+        values.update({f"last_stamp_ns {t}": ns for t, ns in sorted(self.last_stamp_ns.items())})
         self._diag.update(**values)
         self._diag.publish(time.time())
 
@@ -358,7 +363,7 @@ def spin_until_signal(node: Node, stop: list[int] | None = None) -> None:
                 if node.written != before:
                     idle_since = time.monotonic()
                 elif time.monotonic() - idle_since >= DRAIN_IDLE_S and all(
-                        ns >= final_ns for ns in node.last_stamp_ns.values()):
+                        ns >= final_ns for t, ns in node.last_stamp_ns.items() if t in node._last_topics):
                     break
     finally:
         executor.remove_node(node)
