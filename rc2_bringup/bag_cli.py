@@ -127,6 +127,15 @@ def _cmd_record(args: argparse.Namespace) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     with open_bag(args.bag) as bag:
         sys.stdout.write(info_text(bag, only_topics=args.topic_name) + "\n")
+        from rc2_bringup.bagcheck import check_expected
+
+        counts = check_expected(bag, args.bag)
+        if counts:  # a bag of `rc2 launch`: its steps against what the run had to record
+            sys.stdout.write("Lockstep steps:    " + "\n                   ".join(c.line() for c in counts) + "\n")
+            for c in counts:
+                if not c.complete:
+                    sys.stderr.write(f"warning: {c.topic} holds {c.got} of the {c.expected} steps it should "
+                                     f"(first missing at t = {c.first_missing_s:.6f} s)\n")
     return 0
 
 

@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
 
 from rc2_bringup.bagio import Bag, BagError, normalize_topic
 from rc2_core.timebase import nearest_step
@@ -77,4 +81,22 @@ def check_lockstep(bag: Bag, state_topic: str, answer_topics: list[str], final_k
     """Counts of the state topic (steps 0..K) and of each answer topic (0..K-1)."""
     out = [count_steps(bag, state_topic, 0, final_k, rate_hz)]
     out += [count_steps(bag, t, 0, final_k - 1, rate_hz) for t in answer_topics]
+    return out
+
+
+def expected_steps(bag_dir: str | Path) -> list[dict[str, Any]]:
+    """What ``rc2 launch`` said a bag must hold (``BAG/launch/expected_steps.yaml``); [] for other bags."""
+    path = Path(bag_dir) / "launch" / "expected_steps.yaml"
+    if not path.is_file():
+        return []
+    data = yaml.safe_load(path.read_text()) or []
+    return [d for d in data if isinstance(d, dict)]
+
+
+def check_expected(bag: Bag, bag_dir: str | Path) -> list[TopicCount]:
+    """:func:`check_lockstep` for every simulator of the run that wrote the bag."""
+    out: list[TopicCount] = []
+    for d in expected_steps(bag_dir):
+        out += check_lockstep(bag, str(d["state_topic"]), [str(t) for t in d.get("answer_topics", [])],
+                              int(d["final_k"]), float(d["rate_hz"]))
     return out

@@ -725,6 +725,12 @@ class Launcher:
             shutil.copytree(self.tmpdir, dest, dirs_exist_ok=True)
             pids = {m.spec.name: m.pids for m in self.nodes}
             (dest / "pids.yaml").write_text(yaml.safe_dump(pids))
+            # what the bag must hold, for `rc2 bag info` (rc2_bringup.bagcheck.expected_steps)
+            expected = [{"state_topic": sp.state_topic, "rate_hz": sp.rate_hz, "final_k": sp.final_k,
+                         "answer_topics": [t for t in (sp.command_topic, *sp.peer_topics)
+                                           if self.sc.records_topic(t)]}
+                        for sp in self.sims if sp.lockstep and self.sc.records_topic(sp.state_topic)]
+            (dest / "expected_steps.yaml").write_text(yaml.safe_dump(expected, sort_keys=False))
         except OSError as exc:
             self.log(f"warning: could not save the run files in {dest}: {exc}")
 

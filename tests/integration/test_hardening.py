@@ -30,13 +30,31 @@ def launch_sync(args: list[str], env: dict[str, str] | None = None, timeout: flo
                           preexec_fn=preexec_fn)
 
 
-def test_a_duration_between_steps_ends_at_the_nearest_step(run_scenario) -> None:
+def test_a_duration_between_steps_ends_at_the_nearest_step(run_scenario, tmp_path: Path) -> None:
     """--duration 1.0004 at 1 kHz: the sim and the launcher agree on step 1000 (no wait for a time never reached)."""
     res = run_scenario(SCENARIO, duration=1.0004, timeout_s=RUN_TIMEOUT_S)
     assert res.returncode == 0, res.stdout
     js = res.bag.joint_states()
     assert len(js.t) == 1001 and js.stamp_ns[-1] == 1_000_000_000
     assert "/joint_states 1001/1001 steps" in res.stdout and "/joint_commands 1000/1000 steps" in res.stdout
+    # rc2 bag info prints the same counts from the run files kept beside the bag, and warns on a shortfall
+    import shutil
+
+    import yaml
+
+    out = subprocess.run([sys.executable, "-m", "rc2_bringup.cli", "bag", "info", str(res.bag_dir)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "Lockstep steps:" in out.stdout and "/joint_states 1001/1001 steps" in out.stdout
+    assert "warning" not in out.stderr
+    short = tmp_path / "claims_more"
+    shutil.copytree(res.bag_dir, short)
+    exp = short / "launch" / "expected_steps.yaml"
+    plan = yaml.safe_load(exp.read_text())
+    plan[0]["final_k"] += 5  # a run that should have gone 5 steps further
+    exp.write_text(yaml.safe_dump(plan))
+    out = subprocess.run([sys.executable, "-m", "rc2_bringup.cli", "bag", "info", str(short)], cwd=ROOT,
+                         capture_output=True, text=True, timeout=60)
+    assert "warning: /joint_states holds 1001 of the 1006 steps" in out.stderr, out.stderr
 
 
 @pytest.mark.parametrize(("sets", "reason"), [
