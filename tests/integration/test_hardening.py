@@ -161,3 +161,36 @@ def test_sighup_shuts_down_like_sigterm(launch, tmp_path: Path) -> None:
     h.signal(signal.SIGHUP)
     assert h.wait(RUN_TIMEOUT_S) == 128 + signal.SIGHUP, h.stdout
     assert "received SIGHUP" in h.stdout
+
+
+def test_a_dead_optional_controller_leaves_the_sim_in_its_safe_behaviour_at_full_rate(launch, tmp_path: Path) -> None:
+    """The (not required) controller is killed mid-run: the sim says so and finishes at full rate,
+    not at one step per lockstep timeout (here 5 s: 3 s of sim would take over four hours)."""
+    scen = tmp_path / "optional_controller.yaml"
+    scen.write_text((ROOT / "config" / "scenarios" / f"{SCENARIO}.yaml").read_text().replace(
+        "      publish_reference: false\n    required: true", "      publish_reference: false\n    required: false"))
+    h = launch(str(scen), "--duration", "3", "--no-record")
+    m = h.wait_for(r"^\[launch\] started controller \(pid (\d+)\)", LINE_TIMEOUT_S)
+    h.wait_for(r"^\[launch\] graph ready", LINE_TIMEOUT_S)
+    os.killpg(int(m.group(1)), signal.SIGKILL)
+    code = h.wait(RUN_TIMEOUT_S)  # the whole run, killed controller included, within two minutes
+    assert "no /joint_commands publisher left" in h.stdout, h.stdout
+    assert "duration reached" in h.stdout
+    assert code == 1  # a node crashed: never a clean run
+
+
+def test_stale_run_directories_of_killed_launchers_are_removed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SIGKILL of a launcher leaves its temporary directory; the next launcher removes it (and no live one's)."""
+    import tempfile
+
+    from rc2_bringup import launch as launch_mod
+
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(tmp_path))
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / f"{launch_mod.RUN_DIR_PREFIX}{dead.pid}-abcd"
+    alive = tmp_path / f"{launch_mod.RUN_DIR_PREFIX}{os.getpid()}-efgh"
+    for d in (stale, alive):
+        (d / "params").mkdir(parents=True)
+    launch_mod.remove_stale_run_dirs()
+    assert not stale.exists() and alive.exists()
