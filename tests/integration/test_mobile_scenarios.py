@@ -128,10 +128,10 @@ def test_diffdrive_cartesian_regulation_backward_reaches_the_origin_in_reverse(r
 
 # tracking_io (11.76)-(11.77) with k1 = k2 = 2 /s: each coordinate of B's error decays as exp(-k t), so
 # |e_B(t)| <= |e_B(t1)| exp(-2 (t - t1)) in continuous time (t1 = 0.01 s: the first step of a run is taken
-# before the first command arrives); held over Ts the discrete decay (1 - k Ts)^n is faster still. The robot holds (v, omega) over Ts = 0.01 s: B moves
-# on an arc, not on the commanded straight line, off by ~ b omega^2 Ts^2 / 2 < 1e-5 m per step (omega_d
-# up to ~2 rad/s on this eight) before the loop removes it: a floor of 1e-4 m leaves 30x margin on the
-# measured 3e-6 m.
+# before the first command arrives); held over Ts the discrete decay (1 - k Ts)^n is faster still.
+# The robot holds (v, omega) over Ts = 0.01 s: B moves on an arc, not on the commanded straight line,
+# off by ~ b omega^2 Ts^2 / 2 < 1e-5 m per step (omega_d up to ~2 rad/s on this eight) before the loop
+# removes it: a floor of 1e-4 m leaves 30x margin on the measured 3e-6 m.
 EIGHT_SAMPLING_TOL = 1e-4
 # while the error is large the robot turns fast (omega ~ k e3) and the same arc effect is relative,
 # O(k Ts) = 2 % of the error at most (measured: 0.15 % at t = 0.14 s)
@@ -247,7 +247,7 @@ DYN_GOAL_ANGLE_TOL = math.radians(2.0)
 def test_diffdrive_posture_regulation_dynamic_reaches_the_origin_despite_slip(run_scenario, tmp_path: Path) -> None:
     res = run_scenario("diffdrive_posture_regulation_dynamic")
     assert res.returncode == 0, res.stdout
-    t, truth, applied = _truth(res.bag)
+    t, truth, _applied = _truth(res.bag)
     assert len(t) == 1201 and t[-1] == pytest.approx(12.0)
     to, odom = _poses(res.bag, "/odom")
     to, odom = _by_stamp(to, odom)
