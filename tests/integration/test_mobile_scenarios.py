@@ -130,8 +130,8 @@ def test_diffdrive_cartesian_regulation_backward_reaches_the_origin_in_reverse(r
 # |e_B(t)| <= |e_B(t1)| exp(-2 (t - t1)) in continuous time (t1 = 0.01 s: the first step of a run is taken
 # before the first command arrives); held over Ts the discrete decay (1 - k Ts)^n is faster still.
 # The robot holds (v, omega) over Ts = 0.01 s: B moves on an arc, not on the commanded straight line,
-# off by ~ b omega^2 Ts^2 / 2 < 1e-5 m per step (omega_d up to ~2 rad/s on this eight) before the loop
-# removes it: a floor of 1e-4 m leaves 30x margin on the measured 3e-6 m.
+# off by at most b omega^2 Ts^2 / 2 = 6e-5 m per step (omega_d up to 2.5 rad/s on this eight), which the
+# loop removes at the next step: a floor of 1e-4 m (the measured residual is 3e-6 m).
 EIGHT_SAMPLING_TOL = 1e-4
 # while the error is large the robot turns fast (omega ~ k e3) and the same arc effect is relative,
 # O(k Ts) = 2 % of the error at most (measured: 0.15 % at t = 0.14 s)
