@@ -127,7 +127,7 @@ def test_iiwa7_ibvs_full_6dof_camera_motion(run_scenario) -> None:
 # --- scara_pbvs ------------------------------------------------------------------------------------------
 # Straight-line deviation of the camera's path: the law makes it exact; what remains is the pose estimate's
 # noise on 640x480 renders (~0.3 mm, ~0.1 deg) and the 40 ms hold of each twist while the arm turns. Measured
-# 1.06 mm; the brief's 1 mm holds for the pure closed loop (tests/unit/test_vision_servo.py), here 2 mm.
+# 1.06 mm; issue 13's 1 mm holds for the pure closed loop (tests/unit/test_vision_servo.py), here 2 mm.
 PBVS_LINE_TOL_M = 2e-3
 # Distance to the goal against d(0) exp(-lambda t) while it exceeds the estimate's noise: measured 0.75-1.0.
 PBVS_DECAY_BAND = (0.5, 1.1)

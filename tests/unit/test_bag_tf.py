@@ -16,7 +16,7 @@ from rc2_control.model import RobotModel
 
 from .test_bag_io import T0_NS, joint_state, write_bag
 
-FK_TOL = 1e-9  # the brief's bound: float64 fk, one 4x4 product and a quaternion round trip (~1e-15)
+FK_TOL = 1e-9  # issue 17's bound: float64 fk, one 4x4 product and a quaternion round trip (~1e-15)
 N_STATES = 40
 
 

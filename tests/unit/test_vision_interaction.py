@@ -20,7 +20,7 @@ from rc2_vision.camera_model import Intrinsics, project_normalized, transform_po
 from rc2_vision.control import integrate_pose
 
 # Central differences with eps = 1e-6: truncation ~ eps^2 |s'''| ~ 1e-12, round-off ~ 1e-16 / eps ~
-# 1e-10 (pixel features are ~300x larger, hence their own relative check); the brief's 1e-6.
+# 1e-10 (pixel features are ~300x larger, hence their own relative check); issue 13's 1e-6.
 DERIV_TOL = 1e-6
 EPS = 1e-6
 

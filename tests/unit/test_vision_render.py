@@ -27,13 +27,13 @@ from rc2_vision.features import (
 )
 from rc2_vision.pose import disc_image_centroids, pose_from_discs, rotation_angle
 
-# The brief's bound. Measured: <= 0.31 px on tilted discs, 0.02-0.06 px facing the camera; the rest
+# Issue 13's bound. Measured: <= 0.31 px on tilted discs, 0.02-0.06 px facing the camera; the rest
 # is the perspective bias of a disc's centroid (up to 0.25 px here), removed by the pose estimator.
 PROJECTION_TOL_PX = 0.5
 # After the perspective-bias correction the centroid matches the projected outline's area centroid
 # to ~0.07 px (rasterisation of 600-1400 pixel blobs); 0.15 px leaves a factor 2.
 CENTROID_TOL_PX = 0.15
-# Pose of a 0.16 m square of discs at 0.5 m, 640x480, f = 600 px, noiseless render (brief: 1 mm, 0.1 deg).
+# Pose of a 0.16 m square of discs at 0.5 m, 640x480, f = 600 px, noiseless render (issue 13: 1 mm, 0.1 deg).
 # Measured: <= 0.07 mm and 0.02 deg.
 POSE_TOL_M = 1e-3
 POSE_TOL_RAD = math.radians(0.1)

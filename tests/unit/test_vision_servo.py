@@ -31,10 +31,10 @@ from rc2_vision.interaction import (
 )
 
 STOP = 5e-5  # ||e||^2 threshold (ViSP)
-# The brief's bound on the exponential decay of IBVS with L at the desired features; a 2 cm / 3 deg
+# Issue 13's bound on the exponential decay of IBVS with L at the desired features; a 2 cm / 3 deg
 # start keeps L(s) within a few % of L(s*), which is what the decay's deviation measures.
 EXP_DECAY_REL = 0.10
-# The brief's bound on the PBVS straight line; the law makes it exact up to the 1 ms sampling (~1e-6 m).
+# Issue 13's bound on the PBVS straight line; the law makes it exact up to the 1 ms sampling (~1e-6 m).
 LINE_DEV_M = 1e-3
 
 OBJ = np.array([[0.05, 0.05, 0.0], [-0.05, 0.05, 0.0], [-0.05, -0.05, 0.0], [0.05, -0.05, 0.0]])
