@@ -102,7 +102,8 @@ class MobileControllerNode(Node):
         self.ref = MobileReference()
         self.n_rejected = self.n_saturated = self.n_commands = 0
         self.last_cmd = (0.0, 0.0)
-        self.pub = self.create_publisher(TwistStamped, "cmd_vel", rosutil.STATE_QOS)
+        # transient-local: a recorder that matched this publisher a little late still gets the first ones
+        self.pub = self.create_publisher(TwistStamped, "cmd_vel", rosutil.RECORDED_STREAM_QOS)
         self.create_subscription(OdometryMsg, "odom", self.on_odom, rosutil.STATE_QOS)
         self.create_subscription(PoseStamped, "goal_pose", self.on_goal, 10)
         self.create_subscription(Path, "plan", self.on_plan, rosutil.LATCHED_QOS)

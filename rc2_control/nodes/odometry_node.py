@@ -79,7 +79,8 @@ class OdometryNode(Node):
         self.last_ns: int | None = None
         self.last_wheels: np.ndarray | None = None
         self.last_msg: OdometryMsg | None = None
-        self.pub = self.create_publisher(OdometryMsg, "odom", rosutil.STATE_QOS)
+        # transient-local: a recorder that matched this publisher a little late still gets the first ones
+        self.pub = self.create_publisher(OdometryMsg, "odom", rosutil.RECORDED_STREAM_QOS)
         self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
 
     def reject(self, key: str, text: str, t_s: float) -> None:

@@ -129,7 +129,8 @@ class VisualServoNode(Node):
         self.create_subscription(PolygonStamped, "vision/features", self.on_features, 10)
         self.create_subscription(PoseStamped, "vision/object_pose", self.on_pose, 10)
         if self.p.output != "camera_twist":
-            self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.STATE_QOS)
+            # transient-local: a recorder that matched this publisher a little late still gets the first ones
+            self.cmd_pub = self.create_publisher(JointState, "joint_commands", rosutil.RECORDED_STREAM_QOS)
             self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
             self.cmd = JointState()
             self.cmd.name = list(self.model.joint_names)
