@@ -129,8 +129,10 @@ def test_controller_survives_fuzz_on_every_input() -> None:
     def make(ctx: Any) -> Node:
         return ControllerNode(context=ctx, parameter_overrides=[Parameter("law", value="pd_gravity")])
 
-    _run_with(make, lambda p: any(rosutil.stamp_ns(c.header.stamp) == 123_000_000 and np.isfinite(c.effort).all()
-                                  for c in p.cmds), 0.123)
+    def answered(p: Probe) -> bool:
+        return any(rosutil.stamp_ns(c.header.stamp) == 123_000_000 and np.isfinite(c.effort).all() for c in p.cmds)
+
+    check_survives_fuzz(make, answered, 0.123)
 
 
 def test_collision_detector_survives_fuzz_on_every_input() -> None:
@@ -146,17 +148,17 @@ def test_collision_detector_survives_fuzz_on_every_input() -> None:
         return any(rosutil.stamp_ns(r.header.stamp) == 200_000_000 and np.isfinite(r.effort).all()
                    for r in p.residuals)
 
-    _run_with(make, answered, 0.2)
+    check_survives_fuzz(make, answered, 0.2)
 
 
 def test_trajectory_planner_survives_fuzz_on_every_input() -> None:
     def make(ctx: Any) -> Node:
         return PlannerNode(context=ctx)
 
-    _run_with(make, lambda p: True, 0.0)  # the executor must still be alive (checked in _fuzz_and_probe)
+    check_survives_fuzz(make, lambda p: True, 0.0)  # the executor must still be alive (checked there)
 
 
-def _run_with(make: Any, answered: Any, probe_t: float) -> None:
+def check_survives_fuzz(make: Any, answered: Any, probe_t: float) -> None:
     ros = PrivateRos(DOMAIN)
     try:
         node = ros.add(make(ros.context))
