@@ -302,16 +302,7 @@ class RobotModel:
 
     def _config(self, q: ArrayLike) -> FloatArray:
         """Our coordinates q (n,) -> Pinocchio configuration (model.nq,)."""
-        qa = self._vec(q, "q")
-        if self._identity_map:
-            return qa
-        qc = np.zeros(self._model.nq)
-        for iq, iv in self._plain:
-            qc[iq] = qa[iv]
-        for iq, iv in self._continuous:
-            qc[iq] = np.cos(qa[iv])
-            qc[iq + 1] = np.sin(qa[iv])
-        return qc
+        return self._config_unchecked(self._vec(q, "q"))
 
     def _config_unchecked(self, qa: FloatArray) -> FloatArray:
         """Our coordinates (n,) -> Pinocchio configuration, without checks."""

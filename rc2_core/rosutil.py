@@ -133,6 +133,26 @@ def _ros_default(value: Any, annotation: Any = "") -> Any:
     return value
 
 
+def _coerce_float_overrides(node: Node, cls: type[Any], prefix: str) -> None:
+    """Integer overrides of float parameters (``kp: [100]`` in YAML) become floats before declaring
+    (rclpy would refuse an integer for a parameter declared with a float default)."""
+    overrides = node._parameter_overrides
+    for f in dataclasses.fields(cls):
+        name = prefix + f.name
+        if name not in overrides:
+            continue
+        value = overrides[name].value
+        d = f.default
+        floaty = isinstance(d, float) or (isinstance(d, tuple) and (not d or isinstance(d[0], float)))
+        if not floaty or isinstance(value, bool):
+            continue
+        if isinstance(value, int):
+            overrides[name] = Parameter(name, value=float(value))
+        elif isinstance(value, (list, tuple)) and value and all(
+                isinstance(v, int) and not isinstance(v, bool) for v in value):
+            overrides[name] = Parameter(name, value=[float(v) for v in value])
+
+
 def declare_params(node: Node, cls: type[Any], prefix: str = "", dynamic: bool = False) -> Any:
     """Declare every field of the frozen dataclass ``cls`` as a ROS parameter and build it.
 
@@ -143,6 +163,7 @@ def declare_params(node: Node, cls: type[Any], prefix: str = "", dynamic: bool =
         ParameterError: a value has the wrong type or breaks its rule; names node and parameter.
     """
     values: dict[str, Any] = {}
+    _coerce_float_overrides(node, cls, prefix)
     for f in dataclasses.fields(cls):
         name = prefix + f.name
         if f.default is dataclasses.MISSING:

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from typing import Any
 
 from geometry_msgs.msg import Pose, Quaternion
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 
 def yaw_to_quaternion(theta: float) -> Quaternion:
@@ -28,25 +24,6 @@ def planar_pose(pose: Pose) -> tuple[float, float, float]:
 def set_planar_pose(pose: Pose, x: float, y: float, theta: float) -> None:
     pose.position.x, pose.position.y, pose.position.z = float(x), float(y), 0.0
     pose.orientation = yaw_to_quaternion(float(theta))
-
-
-def coerce_overrides(node: Node, cls: type, prefix: str) -> None:
-    """Integer overrides of float parameters (``k1: 1`` in YAML) become floats before declaring."""
-    overrides = node._parameter_overrides
-    for f in dataclasses.fields(cls):
-        name = prefix + f.name
-        if name not in overrides:
-            continue
-        value: Any = overrides[name].value
-        d = f.default
-        floaty = isinstance(d, float) or (isinstance(d, tuple) and (not d or isinstance(d[0], float)))
-        if not floaty or isinstance(value, bool):
-            continue
-        if isinstance(value, int):
-            overrides[name] = Parameter(name, value=float(value))  # type: ignore[no-untyped-call]
-        elif isinstance(value, (list, tuple)) and value and all(
-                isinstance(v, int) and not isinstance(v, bool) for v in value):
-            overrides[name] = Parameter(name, value=[float(v) for v in value])  # type: ignore[no-untyped-call]
 
 
 def wheel_geometry(robot: str, r: float, d: float) -> tuple[float, float, str, str]:

@@ -17,7 +17,6 @@ References:
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import sys
 from dataclasses import dataclass
@@ -26,7 +25,6 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -103,19 +101,14 @@ class ControllerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("controller", **kwargs)
-        self._coerce_overrides(ControllerParams, "")
-        self._coerce_overrides(ModelParams, "model.")
-        self._coerce_overrides(SetpointParams, "setpoint.")
         self.p: ControllerParams = rosutil.declare_params(self, ControllerParams)
         self.mp: ModelParams = rosutil.declare_params(self, ModelParams, "model.")
         self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.", dynamic=True)
-        self._coerce_overrides(CircleParams, "circle.")
         self.cp: CircleParams = rosutil.declare_params(self, CircleParams, "circle.")
         if self.p.law not in LAWS:
             raise rosutil.ParameterError(
                 f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
         law_cls = LAWS[self.p.law]
-        self._coerce_overrides(law_cls.Gains, "gains.")
         self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.", dynamic=True)
         try:
             spec = load_robot_spec(self.p.robot) if not self.p.robot.endswith(".urdf") else None
@@ -248,24 +241,6 @@ class ControllerNode(Node):
         self._answer_unanswered()
 
     # ------------------------------------------------------------------ helpers
-    def _coerce_overrides(self, cls: type, prefix: str) -> None:
-        """Integer overrides of float parameters (``kp: [100]`` in YAML) become floats before declaring."""
-        overrides = self._parameter_overrides
-        for f in dataclasses.fields(cls):
-            name = prefix + f.name
-            if name not in overrides:
-                continue
-            value = overrides[name].value
-            d = f.default
-            floaty = isinstance(d, float) or (isinstance(d, tuple) and (not d or isinstance(d[0], float)))
-            if not floaty or isinstance(value, bool):
-                continue
-            if isinstance(value, int):
-                overrides[name] = Parameter(name, value=float(value))  # type: ignore[no-untyped-call]
-            elif isinstance(value, (list, tuple)) and value and all(
-                    isinstance(v, int) and not isinstance(v, bool) for v in value):
-                overrides[name] = Parameter(name, value=[float(v) for v in value])  # type: ignore[no-untyped-call]
-
     def reject(self, key: str, text: str, t_s: float = 0.0) -> None:
         """Throttled error log + diagnostics entry for a rejected message (the node carries on)."""
         self.n_rejected += 1

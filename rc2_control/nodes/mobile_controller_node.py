@@ -41,7 +41,7 @@ from rc2_control.mobile import (
     make_mobile_law,
     saturate_wheel_speeds,
 )
-from rc2_control.nodes._mobile_msgs import coerce_overrides, planar_pose, wheel_geometry
+from rc2_control.nodes._mobile_msgs import planar_pose, wheel_geometry
 from rc2_core import rosutil
 from rc2_core.params import param
 
@@ -78,10 +78,8 @@ class MobileControllerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("mobile_controller", **kwargs)
-        coerce_overrides(self, MobileControllerParams, "")
         self.p: MobileControllerParams = rosutil.declare_params(self, MobileControllerParams)
         law_cls = MOBILE_LAWS[self.p.law]
-        coerce_overrides(self, law_cls.Gains, "gains.")
         self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.")
         try:
             self.law: MobileLaw = make_mobile_law(self.p.law, self.gains)

@@ -29,7 +29,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from rc2_control.mobile import ODOMETRY_METHODS, Odometry
-from rc2_control.nodes._mobile_msgs import coerce_overrides, set_planar_pose, wheel_geometry
+from rc2_control.nodes._mobile_msgs import set_planar_pose, wheel_geometry
 from rc2_core import rosutil
 from rc2_core.params import param
 
@@ -60,7 +60,6 @@ class OdometryNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("odometry", **kwargs)
-        coerce_overrides(self, OdometryParams, "")
         self.p: OdometryParams = rosutil.declare_params(self, OdometryParams)
         try:
             if len(self.p.initial_pose) != 3:

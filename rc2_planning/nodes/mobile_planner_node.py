@@ -33,7 +33,7 @@ from nav_msgs.msg import Path
 from rclpy.node import Node
 
 from rc2_control.mobile import unicycle_to_wheels
-from rc2_control.nodes._mobile_msgs import coerce_overrides, planar_pose, set_planar_pose, wheel_geometry
+from rc2_control.nodes._mobile_msgs import planar_pose, set_planar_pose, wheel_geometry
 from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_planning.mobile import (
@@ -132,7 +132,6 @@ class MobilePlannerNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("mobile_planner", **kwargs)
-        coerce_overrides(self, MobilePlannerParams, "")
         self.p: MobilePlannerParams = rosutil.declare_params(self, MobilePlannerParams)
         try:
             for name in ("start", "goal"):
