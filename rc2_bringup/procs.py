@@ -251,8 +251,10 @@ def run(argv: Sequence[str]) -> int:
             pass
     try:
         module = importlib.import_module(argv[0])
-    except KeyboardInterrupt:
-        return 128 + (stop["sig"] or signal.SIGINT)
+    except BaseException:
+        if stop["sig"]:  # interrupted mid-import: a library may turn the KeyboardInterrupt into an ImportError
+            return 128 + stop["sig"]
+        raise
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
