@@ -141,7 +141,14 @@ class CollisionDetectorNode(Node):
         self.wrench_pub = self.create_publisher(WrenchStamped, "collision/wrench", 10)
         self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
         if self.p.torque_source == "commanded":
+            # Two readers of the same commands (a stamp is stored once, so a command heard twice counts
+            # once): the transient-local one gets, from a transient-local publisher such as the
+            # controller, the commands sent before this node matched it (the controller answers state 0
+            # as soon as the simulator sends it, and nothing checks that the controller has matched this
+            # node by then); the volatile one hears volatile publishers, which a transient-local reader
+            # cannot match.
             self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.STATE_QOS)
+            self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.RECORDED_STREAM_QOS)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.res_msg = JointState()
         self.res_msg.name = list(self.joint_names)
@@ -255,6 +262,8 @@ class CollisionDetectorNode(Node):
                 # the simulator asked again (a state or an answer was lost): answer again, integrate nothing
                 if rosutil.stamp_ns(self.res_msg.header.stamp) == ns:
                     self.res_pub.publish(self.res_msg)
+                else:
+                    self._drain(asked_again=True)
                 return
             if ns < self.last_stamp_ns:
                 self.log.warning(f"/joint_states stamp went back to {t:.6f} s: simulator reset, residual restarts")
@@ -314,7 +323,16 @@ class CollisionDetectorNode(Node):
         self._publish_detected(False)
 
     # ------------------------------------------------------------------ processing
-    def _drain(self) -> None:
+    def _drain(self, asked_again: bool = False) -> None:
+        """Process the pending states whose interval command is known, in order.
+
+        Args:
+            asked_again: the simulator repeated the newest state, so it still waits for this node's
+                answer. A command that is missing while a later one has already arrived is then lost (one
+                publisher delivers in order, and the simulator applied it, or it would not wait on us):
+                the interval uses the applied effort at once, counted as a missing command, instead of
+                holding the lockstep loop until ``max_pending`` states have piled up.
+        """
         while self.pending:
             s = self.pending[0]
             tau: np.ndarray | None
@@ -325,7 +343,8 @@ class CollisionDetectorNode(Node):
             else:
                 tau = self.commands.pop(self.prev.stamp_ns, None)
                 if tau is None:
-                    if len(self.pending) <= self.p.max_pending:
+                    lost = asked_again and any(k > self.prev.stamp_ns for k in self.commands)
+                    if len(self.pending) <= self.p.max_pending and not lost:
                         return  # wait for the command of the interval
                     self.n_missing_commands += 1
                     self.diag.update(missing_commands=self.n_missing_commands)
@@ -422,8 +441,20 @@ class CollisionDetectorNode(Node):
         response.message = "detection cleared" if was else "nothing to clear"
         return response
 
+    @property
+    def exit_status(self) -> int:
+        """1 when the residual missed data (a gap in the states, an interval without its command), else 0.
+
+        A residual integrated over a lost sample or with the applied instead of the commanded torque may be
+        wrong around it: the run that produced it is not a clean run.
+        """
+        return 1 if self.n_gaps or self.n_missing_commands else 0
+
     def close(self) -> None:
-        """Called by run_node before destroy: one last diagnostics message."""
+        """Called by run_node before destroy: one last diagnostics message, and the losses said once more."""
+        if self.exit_status:
+            self.log.error(f"collision_detector: {self.n_missing_samples} state(s) missing in {self.n_gaps} "
+                           f"gap(s), {self.n_missing_commands} interval(s) without their command: exit 1")
         try:
             self.diag.publish(self.prev.t if self.prev is not None else 0.0)
         except Exception:  # the context may already be shutting down

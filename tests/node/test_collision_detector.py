@@ -222,6 +222,58 @@ def test_commanded_torque_isolates_actuator_fault(harness) -> None:
     assert h.node.n_missing_commands == 0
 
 
+def test_commands_sent_before_the_detector_matched_are_not_lost() -> None:
+    """A transient-local command publisher (the controller) that answered before the detector matched it.
+
+    Nothing in the lockstep start-up checks that the controller has matched the detector's command reader
+    when it answers state 0; the detector's transient-local reader gets those first commands from the
+    publisher's history. With only a volatile reader they are lost and the residual waits for them.
+    """
+    t, Q, V, E, U, _F = synthetic_run(20, ext_on_s=None, fault_bias=0.0, fault_on_s=1.0)
+    ros = PrivateRos(DOMAIN)
+    try:
+        early = ros.add(Node("early_controller", context=ros.context))
+        pub = early.create_publisher(JointState, "/joint_commands", rosutil.RECORDED_STREAM_QOS)
+        for k in range(len(U)):  # every command published before the detector exists
+            msg = JointState()
+            msg.header.stamp = rosutil.s_to_stamp(t[k])
+            msg.name = list(JOINTS)
+            msg.effort = [float(x) for x in U[k]]
+            pub.publish(msg)
+        node = ros.add(CollisionDetectorNode(context=ros.context, parameter_overrides=[
+            Parameter("robot", value="planar_2r"), Parameter("torque_source", value="commanded")]))
+        feed = ros.add(Feeder(ros.context))
+        ros.start()
+        assert wait_for(lambda: feed.pub.get_subscription_count() >= 1 and node.res_pub.get_subscription_count() >= 1)
+        for k in range(len(t)):
+            feed.state(t[k], Q[k], V[k], E[k])
+        assert wait_for(lambda: len(feed.res) == len(t)), f"{len(feed.res)} residuals for {len(t)} states"
+        R = np.array([m.effort for m in feed.res])
+        np.testing.assert_allclose(R, pure_residual(Q, V, U), atol=SAME_TOL)
+        assert node.n_missing_commands == 0 and node.exit_status == 0
+    finally:
+        ros.close()
+
+
+def test_lost_command_with_state_asked_again_falls_back_and_fails_the_run(harness) -> None:
+    """The simulator repeats a state whose interval command never reached the detector (a later one did):
+    the detector answers at once with the applied effort instead of holding the loop, and counts the loss."""
+    h = harness({"robot": "planar_2r", "torque_source": "commanded"})
+    t, Q, V, E, U, _F = synthetic_run(5, ext_on_s=None)
+    h.feed.state(t[0], Q[0], V[0], E[0])
+    assert wait_for(lambda: len(h.feed.res) == 1)
+    # the command for t0 is lost; the one for t1 arrives; state 1 waits for the command of [t0, t1)
+    h.feed.state(t[1], Q[1], V[1], E[1])
+    h.feed.command(t[1], U[1])
+    assert not wait_for(lambda: len(h.feed.res) == 2, timeout=0.3), "answered without the command"
+    h.feed.state(t[1], Q[1], V[1], E[1])  # asked again
+    assert wait_for(lambda: len(h.feed.res) == 2), "the repeated state was not answered"
+    assert h.node.n_missing_commands == 1 and h.node.exit_status == 1
+    h.feed.state(t[2], Q[2], V[2], E[2])  # the next interval has its command: back to normal
+    assert wait_for(lambda: len(h.feed.res) == 3)
+    assert h.node.n_missing_commands == 1
+
+
 def test_bad_parameters_refused() -> None:
     context = Context()
     rclpy.init(context=context)
