@@ -57,6 +57,7 @@ RECORDER_MODULE = "rc2_bringup.recorder"
 PROGRESS_EVERY_WALL_S = 2.0
 POLL_S = 0.02
 GRAPH_GRACE_S = 20.0  # wall s: end at the duration even if some node was never discovered
+STACK_DUMP_WAIT_S = 0.5  # wall s: for a node that ignored SIGINT to write its stacks before SIGTERM
 RECORDER_COMPLETE_TIMEOUT_S = 15.0  # wall s: at most this long for the recorder to report the last steps
 RUN_DIR_PREFIX = "rc2-launch-"  # temporary run directories: rc2-launch-PID-XXXX
 
@@ -626,6 +627,14 @@ class Launcher:
             if not alive:
                 break
             if sig != signal.SIGINT:
+                if sig == signal.SIGTERM:  # where a node that ignored SIGINT is stuck, for its log
+                    asked = [c for c in alive if c.dump_stacks()]
+                    if asked:
+                        self.log(f"{', '.join(c.name for c in asked)} did not stop on SIGINT: its Python stacks follow")
+                        procs.wait_all(asked, STACK_DUMP_WAIT_S)
+                    alive = [c for c in alive if c.running()]
+                    if not alive:
+                        break
                 escalated += [c.name for c in alive if c.name not in escalated]
                 self.log(f"{', '.join(c.name for c in alive)} still running: escalating to {procs.signal_name(sig)}")
             else:

@@ -10,6 +10,7 @@ SIGKILL itself, to the whole group.
 from __future__ import annotations
 
 import ctypes
+import faulthandler
 import importlib
 import os
 import signal
@@ -145,6 +146,18 @@ class Child:
             except ProcessLookupError:
                 pass
 
+    def dump_stacks(self) -> bool:
+        """Ask a started child for the Python stacks of all its threads (SIGUSR1: the runner's faulthandler
+        writes them to its stderr, which reaches the launcher's log). Works while the child is blocked in C
+        code, where its own signal handlers cannot run. True if asked."""
+        if self.proc is None or not self.ready() or self.proc.poll() is not None:
+            return False  # before the runner registered the handler, SIGUSR1 would kill the child
+        try:
+            self.proc.send_signal(signal.SIGUSR1)
+        except ProcessLookupError:
+            return False
+        return True
+
     def kill_group_leftovers(self) -> bool:
         """SIGKILL anything still in the child's process group once the child is gone; True if any."""
         if self.proc is None or not group_alive(self.proc.pid):
@@ -228,6 +241,8 @@ def run(argv: Sequence[str]) -> int:
     if not argv:
         sys.stderr.write("usage: python -m rc2_bringup.procs MODULE [ARGS...]\n")
         return 2
+    # a child that does not stop can be asked where it is stuck (Child.dump_stacks), even inside C code
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     death = os.environ.get(DEATH_SIGNAL_ENV, "SIGKILL")
     _set_parent_death_signal(int(getattr(signal, death, signal.SIGKILL)))
     # A SIGINT or SIGTERM while the node is still importing (a second or more on a loaded machine) ends

@@ -84,6 +84,10 @@ def test_node_ignoring_sigint_is_escalated_to_sigterm(run_scenario, tmp_path):
     assert re.search(r"^\[launch\] (clock, )?stubborn still running: escalating to SIGTERM", res.stdout, re.M)
     assert "escalating to SIGKILL" not in res.stdout
     assert re.search(r"(clock, )?stubborn did not stop on SIGINT", res.stdout)
+    # before SIGTERM the launcher asks it where it is stuck: its Python stack, in its own log lines
+    assert re.search(r"^\[launch\] (clock, )?stubborn did not stop on SIGINT: its Python stacks follow",
+                     res.stdout, re.M)
+    assert re.search(r"^\[stubborn\] .*File .*fake_node\.py", res.stdout, re.M), res.stdout
 
 
 def test_node_ignoring_sigint_and_sigterm_is_killed(run_scenario, tmp_path):
