@@ -220,10 +220,23 @@ class ImpedanceGains:
                                     low=1e-9)
     kd: tuple[float, ...] = param((100.0,), "desired damping D_m per task axis [N s/m]", low=0.0)
     kp: tuple[float, ...] = param((500.0,), "desired stiffness K_m per task axis [N/m]", low=0.0)
+    frame_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "impedance frame R_i in the world (roll, pitch, yaw) "
+                                         "[rad]: mass, kd, kp are per axis of R_i (impedance only)")
     axes: str = _field_axes()
     sensor_frame: str = param("", _SENSOR)
     damping: float = param(1e-6, "damped least squares λ of J# [m]", low=0.0)
     kd_null: float = param(5.0, "joint damping in the null space of J (redundant arms) [1/s]", low=0.0)
+
+
+def impedance_frame(rpy: tuple[float, ...], rows: list[int], name: str) -> Vec:
+    """The rotation R_i of an impedance frame restricted to the task rows (it must map them onto themselves)."""
+    if len(rpy) != 3:
+        raise ValueError(f"{name}: gains.frame_rpy needs 3 values, got {len(rpy)}")
+    R = rpy_matrix(rpy)[np.ix_(rows, rows)]
+    if not np.allclose(R @ R.T, np.eye(len(rows)), atol=1e-9):
+        raise ValueError(f"{name}: gains.frame_rpy {tuple(rpy)} rotates the task axes out of the task rows {rows}")
+    out: Vec = R
+    return out
 
 
 @register("impedance_natural")
@@ -268,6 +281,10 @@ class Impedance(_Interaction):
 
     a = r̈_d + M_m⁻¹ [D_m (ṙ_d - ṙ) + K_m (r_d - r) + F_r], u = M̂ J#(a - J̇ q̇) + n̂ - Jᵀ F_r;
     closed loop M_m (r̈ - r̈_d) + D_m (ṙ - ṙ_d) + K_m (r - r_d) = F_r (eq. (141)).
+
+    ``frame_rpy`` rotates the impedance: M_m = R_i diag(mass) R_iᵀ, likewise D_m, K_m (003 P9.3, the
+    impedance in the rotated frame: compliant along the surface normal, stiff along the surface);
+    the closed loop then decouples along the axes of R_i.
     """
 
     Gains = ImpedanceGains
@@ -278,12 +295,21 @@ class Impedance(_Interaction):
         self.mm = self.vec(self.gains.mass, "mass")
         self.km = self.vec(self.gains.kp, "kp")
         self.dm = self.vec(self.gains.kd, "kd")
+        R = impedance_frame(self.gains.frame_rpy, self.rows, self.name)
+        self.rotated = not np.allclose(R, self._eye_m)
+        self.R_i = R
+        self.K_m = R @ np.diag(self.km) @ R.T
+        self.D_m = R @ np.diag(self.dm) @ R.T
+        self.M_m_inv = R @ np.diag(1.0 / self.mm) @ R.T
 
     def step(self, t: float, q: Vec, qd: Vec, ref: Reference) -> Vec:
         r, rd, J = self.kinematics(q, qd)
         x, xd, xdd = self.desired(ref)
         F = self.measured_force(q, ref)
-        a = xdd + (self.dm * (xd - rd) + self.km * (x - r) + F) / self.mm
+        if self.rotated:
+            a = xdd + self.M_m_inv @ (self.D_m @ (xd - rd) + self.K_m @ (x - r) + F)
+        else:
+            a = xdd + (self.dm * (xd - rd) + self.km * (x - r) + F) / self.mm
         return self.linearize(q, qd, J, a, F)
 
 
@@ -460,6 +486,11 @@ class Admittance(_Interaction):
         edd_c = (F - self.da * self.ed_c - self.ka * self.e_c) / self.ma
         a = xdd + edd_c + self.kdi * (xd + self.ed_c - rd) + self.kpi * (x + self.e_c - r)
         return self.linearize(q, qd, J, a, F)
+
+    def estimate_vector(self) -> Vec:
+        """The compliant displacement e_c = r_c - r_d (task rows) at the last step's time [m]
+        (the node publishes it on controller/estimate, so a bag shows the displaced reference)."""
+        return self.e_c
 
     def reset(self) -> None:
         super().reset()
