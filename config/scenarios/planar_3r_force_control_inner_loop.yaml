@@ -3,9 +3,11 @@ description: |
   compliant wall (5000 N/m, 50 N s/m, outward normal -x) 1 cm ahead of the tip; the PI force loop
   (K_F = 0.001 m/N, K_I = 0.01 m/(N s)) displaces the position set-point until the tip pushes with
   f_d = 15 N along +x (no force along z); the self-motion is damped in the null space of J.
+  Contact never made: --set sim.contact.surface.wall.stiffness=0.0 --set controller.gains.max_offset=0.05
+  (the force loop saturates at max_offset, short of the arm's full reach; saturated_steps on /diagnostics).
 robot: planar_3r
 duration: 2.0
-record: [/joint_states, /joint_commands, ft_sensor/wrench, ground_truth/contact, controller/ee_pose]
+record: [/joint_states, /joint_commands, ft_sensor/wrench, ground_truth/contact, controller/ee_pose, /diagnostics]
 nodes:
   - module: sim
     name: sim

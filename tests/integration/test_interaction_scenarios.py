@@ -210,6 +210,48 @@ def test_planar_3r_force_control_reaches_the_set_point(run_scenario) -> None:
     check_ft_equals_ground_truth(res.bag)
 
 
+# [m] the force loop's displacement r_F saturates here (set below the default 0.1 m: planar_3r starts 0.1 m
+# short of its full reach, where J is singular)
+MAX_OFFSET = 0.05
+EFFORT_LIMIT = 100.0  # [N m] planar_3r URDF effort limit
+
+
+def controller_status(bag) -> dict[str, float]:
+    """Last value of every numeric key the controller put on /diagnostics."""
+    out: dict[str, float] = {}
+    for _, msg in bag.messages("/diagnostics"):
+        for st in msg.status:
+            if "controller" in st.name:
+                for kv in st.values:
+                    try:
+                        out[kv.key] = float(kv.value)
+                    except ValueError:
+                        pass
+    return out
+
+
+def test_force_control_without_contact_saturates_safely(run_scenario) -> None:
+    """Contact never made (a wall of zero stiffness): the PI force loop saturates at max_offset (anti-windup),
+    the tip stops within max_offset of the set-point, the torques stay finite and within the effort limit
+    (never clamped), and /diagnostics counts the saturated steps."""
+    name = "planar_3r_force_control_inner_loop"
+    res = run_scenario(name, duration=1.0, overrides={"sim.contact.surface.wall.stiffness": 0.0,
+                                                      "sim.contact.surface.wall.damping": 0.0,
+                                                      "controller.gains.max_offset": MAX_OFFSET})
+    assert res.returncode == 0, res.stdout
+    _tf, f = contact_forces(res.bag)
+    assert np.all(f == 0.0)
+    u = np.array([list(m.effort) for _t, m in res.bag.messages("/joint_commands")])
+    assert len(u) > 900 and np.all(np.isfinite(u))
+    assert np.abs(u).max() < EFFORT_LIMIT
+    t, r = tip_positions(res.bag)
+    assert np.abs(r[:, 0] - r[0, 0]).max() < MAX_OFFSET + 1e-3  # r_F clamped; the critically damped inner loop
+    assert r[-1, 0] - r[0, 0] > 0.9 * MAX_OFFSET  # it did push towards the missing wall
+    status = controller_status(res.bag)
+    assert status.get("saturated_steps", 0.0) > 0.0, status
+    assert "clamped_steps" not in status
+
+
 FT_TOL = 1e-9  # issue 14: noiseless F/T = ground-truth contact wrench [N, N m]
 FT_DIR_TOL = 1e-6  # [rad] the sensor frame's orientation: pybullet's link state vs Pinocchio's fk of the state
 
