@@ -670,3 +670,48 @@ entries:
   code: rc2_control.laws.adaptive.Adaptive
   test: tests/unit/test_laws.py::test_adaptive_estimates_an_unknown_tip_payload
   scenario: config/scenarios/planar_2r_adaptive_payload.yaml
+- item: 002 §17.3.5
+  title: 'Equilibrium of impedance control against an elastic environment, r_E = (K_m + K_e)⁻¹ (K_m r_d + K_e r_e) (002 eqs. (147)-(149)).'
+  code: rc2_control.interaction.impedance_equilibrium
+  test: tests/integration/test_interaction_scenarios.py::test_impedance_wall_rests_at_r_E
+  scenario: config/scenarios/planar_2r_impedance_wall.yaml
+- item: 002 eqs. (140)-(142)
+  title: 'Impedance control with force measurement: M_m ë + D_m ė + K_m e = F_r; free-space ω_n, ζ fitted from the bag.'
+  code: rc2_control.laws.interaction.Impedance
+  test: tests/integration/test_interaction_scenarios.py::test_impedance_free_space_step_has_the_designed_wn_and_zeta
+  scenario: config/scenarios/planar_2r_impedance_wall.yaml
+- item: 003 Problem 9.3
+  title: 'Impedance in the rotated frame of a 45 deg plane: compliant along the normal, stiff along the surface (gains.frame_rpy).'
+  code: rc2_control.laws.interaction.impedance_frame
+  test: tests/integration/test_interaction_scenarios.py::test_impedance_wall_rests_at_r_E
+  scenario: config/scenarios/planar_2r_impedance_wall.yaml
+- item: 002 §16.2
+  title: 'Admittance control: M_a ë_c + D_a ė_c + K_a e_c = F_r displaces the reference tracked by an inner position loop.'
+  code: rc2_control.laws.interaction.Admittance
+  test: tests/integration/test_interaction_scenarios.py::test_admittance_reference_is_displaced_as_the_model_predicts
+  scenario: config/scenarios/planar_2r_admittance_wall.yaml
+- item: 003 §9
+  title: 'Force control with an inner position loop (PI force loop, anti-windup) on the redundant planar_3r.'
+  code: rc2_control.laws.interaction.ForceControl
+  test: tests/integration/test_interaction_scenarios.py::test_planar_3r_force_control_reaches_the_set_point
+  scenario: config/scenarios/planar_3r_force_control_inner_loop.yaml
+- item: 003 §9
+  title: 'Contact never made: the force loop saturates at max_offset, bounded torques, saturated_steps on /diagnostics.'
+  code: rc2_control.laws.interaction.ForceControl
+  test: tests/integration/test_interaction_scenarios.py::test_force_control_without_contact_saturates_safely
+  scenario: config/scenarios/planar_3r_force_control_inner_loop.yaml
+- item: 002 §17
+  title: '6-D Cartesian impedance (translation and orientation) of iiwa7 pressing on a table: rests at r_E with R = R_d.'
+  code: rc2_control.laws.interaction.ImpedancePose
+  test: tests/integration/test_interaction_scenarios.py::test_iiwa7_impedance_table_rests_at_the_6d_equilibrium
+  scenario: config/scenarios/iiwa7_impedance_table.yaml
+- item: 003 Problem 9.10
+  title: 'Hybrid force/velocity control on a compliant plane: -50 N along y_c, 0.1 m/s along x_c.'
+  code: rc2_control.laws.interaction.HybridForceVelocity
+  test: tests/integration/test_interaction_scenarios.py::test_hybrid_force_velocity_holds_50_newtons_while_sliding
+  scenario: config/scenarios/planar_2r_hybrid_force_velocity.yaml
+- item: 002 §18.2
+  title: 'Hybrid force/velocity control with selection matrices S_f, S_v and λ = S_f# h_e (002 §18.1-18.2).'
+  code: rc2_control.laws.interaction.HybridForceVelocity
+  test: tests/unit/test_interaction_control.py::test_hybrid_force_velocity_003_p9_10
+  scenario: config/scenarios/planar_2r_hybrid_force_velocity.yaml

@@ -21,7 +21,7 @@ VEL_TOL = 2e-3  # [m/s] issue 14: velocity error along the surface after the tra
 STEADY_S = 1.5  # force loop: omega_n = 10 rad/s, zeta = 0.8 -> settled well before (bench: 1 % at 0.63 s)
 
 
-def test_hybrid_force_velocity_holds_50_newtons_while_sliding(run_scenario) -> None:
+def test_hybrid_force_velocity_holds_50_newtons_while_sliding(run_scenario, tmp_path) -> None:
     res = run_scenario("planar_2r_hybrid_force_velocity")
     assert res.returncode == 0, res.stdout
     contact = [m for _t, m in res.bag.messages("/ground_truth/contact")]
@@ -39,9 +39,32 @@ def test_hybrid_force_velocity_holds_50_newtons_while_sliding(run_scenario) -> N
     # the F/T sensor reports with every state, stamped like it
     n_ft = len(res.bag.raw_messages("/ft_sensor/wrench"))
     assert n_ft == len(res.bag.joint_states().t)
+    check_ft_equals_ground_truth(res.bag)
+    # the documented plot: components in the plane's frame, velocity error against 0.1 m/s along x_c
+    series = check_plots(res.bag_dir, tmp_path / "plots", frame_rpy=(0.0, THETA, 0.0), velocity=tuple(0.1 * X_C))
+    late = series["t"][1:] >= STEADY_S
+    assert np.abs(series["velocity_error"][late][:, 0]).max() < VEL_TOL
+    f_c = series["force"][series["t_force"] >= STEADY_S][:, 2]  # local z = the normal (003's y_c)
+    assert np.all(np.abs(f_c - 50.0) <= FORCE_TOL * 50.0)
 
 
 # ---------------------------------------------------------------------------------------- helpers
+PNG_MIN_BYTES = 10_000  # a blank 6.4 x 3.4 in figure at 110 dpi with axes only is ~8 kB; curves add more
+
+
+def check_plots(bag_dir: Path, out: Path, **kwargs) -> dict[str, np.ndarray]:
+    """rc2_bringup.interaction_plots on the run's bag: three real PNGs of the series that were recorded."""
+    from rc2_bringup.interaction_plots import OUTPUTS, plot_interaction
+
+    paths, series = plot_interaction(bag_dir, out, **kwargs)
+    assert [q.name for q in paths] == list(OUTPUTS)
+    for q in paths:
+        data = q.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > PNG_MIN_BYTES, (q, len(data))
+    assert np.ptp(series["error"], axis=0).max() > 1e-3  # the tip moved: the curves are not flat
+    return series
+
+
 def stamps(msgs: list) -> np.ndarray:
     return np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
 
@@ -101,7 +124,7 @@ def fit_second_order(e: np.ndarray, dt: float) -> tuple[float, float]:
     return float(abs(s)), float(-s.real / abs(s))
 
 
-def test_impedance_wall_rests_at_r_E(run_scenario) -> None:
+def test_impedance_wall_rests_at_r_E(run_scenario, tmp_path) -> None:
     """003 P9.3: impedance in the plane's frame (stiff along x_c, compliant along y_c) against the 45 deg plane:
     the tip rests at r_E = (K_m + K_e)⁻¹ (K_m r_d + K_e r_e) (002 eq. (149)), the force is K_e (r_e - r_E)."""
     from rc2_control.interaction import impedance_equilibrium, plane_stiffness
@@ -110,6 +133,8 @@ def test_impedance_wall_rests_at_r_E(run_scenario) -> None:
     p = scenario_params(name)
     res = run_scenario(name)
     assert res.returncode == 0, res.stdout
+    check_plots(res.bag_dir, tmp_path / "plots", frame_rpy=tuple(p["controller"]["gains"]["frame_rpy"]),
+                desired=p["controller"]["setpoint"]["pose"])
     g, wall = p["controller"]["gains"], p["sim"]["contact"]["surface"]["wall"]
     R = rpy(g["frame_rpy"])[np.ix_([0, 2], [0, 2])]
     K_m = R @ np.diag(g["kp"]) @ R.T
@@ -156,7 +181,7 @@ def test_impedance_free_space_step_has_the_designed_wn_and_zeta(run_scenario) ->
 ADMITTANCE_TOL = 1e-8  # [m] e_c from the bag vs the exact discretised model fed the bag's force (round-off)
 
 
-def test_admittance_reference_is_displaced_as_the_model_predicts(run_scenario) -> None:
+def test_admittance_reference_is_displaced_as_the_model_predicts(run_scenario, tmp_path) -> None:
     """The displaced reference r_c - r_d = e_c (controller/estimate) at every step is the admittance model's
     exact zero-order-hold response to the measured force of the step before; at rest r = r_d + K_a⁻¹ F_r."""
     from rc2_control.interaction import expm
@@ -165,6 +190,7 @@ def test_admittance_reference_is_displaced_as_the_model_predicts(run_scenario) -
     p = scenario_params(name)
     res = run_scenario(name)
     assert res.returncode == 0, res.stdout
+    check_plots(res.bag_dir, tmp_path / "plots", desired=p["controller"]["setpoint"]["pose"])
     g = p["controller"]["gains"]
     m, d, k = g["mass"][0], g["kd"][0], g["kp"][0]
     tf, f = contact_forces(res.bag)
@@ -182,7 +208,7 @@ def test_admittance_reference_is_displaced_as_the_model_predicts(run_scenario) -
     assert np.abs(e_c - pred).max() < ADMITTANCE_TOL, np.abs(e_c - pred).max()
     assert np.abs(F).max() > 5.0  # the wall pushed back: a real displacement was tested
     # at rest the inner loop has brought the tip onto r_c = r_d + K_a⁻¹ F_r
-    t, r = tip_positions(res.bag)
+    _t, r = tip_positions(res.bag)
     r_d = np.array(p["controller"]["setpoint"]["pose"])[[0, 2]]
     assert np.linalg.norm(r[-1, [0, 2]] - (r_d + F[-1] / k)) < R_E_TOL
     assert np.linalg.norm(e_c[-1] - F[-1] / k) < R_E_TOL
@@ -192,13 +218,14 @@ def test_admittance_reference_is_displaced_as_the_model_predicts(run_scenario) -
 FORCE_REL_TOL = 0.01  # issue 14 style: the force reaches its set-point within 1 % at steady state
 
 
-def test_planar_3r_force_control_reaches_the_set_point(run_scenario) -> None:
+def test_planar_3r_force_control_reaches_the_set_point(run_scenario, tmp_path) -> None:
     """PI force loop with an inner position loop on the redundant planar_3r: the force on the wall (h_e = -F_r)
     is f_d = (15, 0) N at steady state (1 % of |f_d|), the tip at rest; F/T = ground truth."""
     name = "planar_3r_force_control_inner_loop"
     p = scenario_params(name)
     res = run_scenario(name)
     assert res.returncode == 0, res.stdout
+    check_plots(res.bag_dir, tmp_path / "plots")
     f_d = np.array(p["controller"]["gains"]["force"])
     tf, f = contact_forces(res.bag)
     rest = tf >= tf[-1] - REST_S
@@ -244,7 +271,7 @@ def test_force_control_without_contact_saturates_safely(run_scenario) -> None:
     u = np.array([list(m.effort) for _t, m in res.bag.messages("/joint_commands")])
     assert len(u) > 900 and np.all(np.isfinite(u))
     assert np.abs(u).max() < EFFORT_LIMIT
-    t, r = tip_positions(res.bag)
+    _t, r = tip_positions(res.bag)
     assert np.abs(r[:, 0] - r[0, 0]).max() < MAX_OFFSET + 1e-3  # r_F clamped; the critically damped inner loop
     assert r[-1, 0] - r[0, 0] > 0.9 * MAX_OFFSET  # it did push towards the missing wall
     status = controller_status(res.bag)
@@ -281,7 +308,7 @@ def check_ft_equals_ground_truth(bag) -> None:
 
 
 # ---------------------------------------------------------------------------------------- iiwa7 6-D
-def test_iiwa7_impedance_table_rests_at_the_6d_equilibrium(run_scenario) -> None:
+def test_iiwa7_impedance_table_rests_at_the_6d_equilibrium(run_scenario, tmp_path) -> None:
     """impedance_pose on a table: at rest K_m (r_d - r) + F_r = 0 with F_r = K_e (r_e - r) n, i.e. r = r_E
     (002 eq. (149)), and K_o log(R_d Rᵀ) + μ_r = 0 with no moment at the tool origin: R = R(0)."""
     from rc2_control.interaction import impedance_equilibrium, plane_stiffness
@@ -290,6 +317,7 @@ def test_iiwa7_impedance_table_rests_at_the_6d_equilibrium(run_scenario) -> None
     p = scenario_params(name)
     res = run_scenario(name)
     assert res.returncode == 0, res.stdout
+    check_plots(res.bag_dir, tmp_path / "plots", desired=p["controller"]["setpoint"]["pose"])
     g, table = p["controller"]["gains"], p["sim"]["contact"]["surface"]["table"]
     K_m = g["kp"][0] * np.eye(3)
     r_d = np.array(p["controller"]["setpoint"]["pose"])
