@@ -524,3 +524,26 @@ def test_planar_3r_force_control_with_inner_position_loop_reaches_the_desired_fo
         qd = sim.qd.copy()
     np.testing.assert_allclose(-f[ROWS], [15.0, 0.0], atol=0.15)
     assert np.linalg.norm(qd) < 1e-3
+
+
+def test_impedance_frame_rotates_the_gains_and_rejects_frames_leaving_the_task_plane(model) -> None:
+    """gains.frame_rpy (003 P9.3, impedance in a rotated frame): K_m = R_i diag(kp) R_iᵀ on the task rows, an
+    isotropic impedance is frame-independent, and a frame that tilts the planar arm's x-z plane is an error."""
+    pitch = -math.pi / 4
+    g = LAWS["impedance"].Gains(frame_rpy=(0.0, pitch, 0.0), mass=(5.0, 5.0), kp=(5000.0, 500.0), kd=(150.0, 50.0))
+    law = make_law("impedance", model, g)
+    R = rpy_matrix((0.0, pitch, 0.0))[np.ix_(ROWS, ROWS)]
+    np.testing.assert_allclose(law.K_m, R @ np.diag([5000.0, 500.0]) @ R.T, atol=1e-9)
+    # x_c = the frame's local x, in the task rows: a displacement along it meets 5000 N/m
+    x_c = rpy_matrix((0.0, pitch, 0.0))[:, 0][ROWS]
+    np.testing.assert_allclose(law.K_m @ x_c, 5000.0 * x_c, atol=1e-9)
+    iso = {"mass": (5.0,), "kp": (500.0,), "kd": (50.0,)}
+    ref = Reference(2)
+    ref.x = model.fk(Q0)[:3, 3] + np.array([0.01, 0.0, -0.02])
+    ref.wrench = np.array([1.0, 0.0, -2.0, 0.0, 0.0, 0.0])
+    a = make_law("impedance", model, LAWS["impedance"].Gains(frame_rpy=(0.0, pitch, 0.0), **iso))
+    b = make_law("impedance", model, LAWS["impedance"].Gains(**iso))
+    qd = np.array([0.1, -0.2])
+    np.testing.assert_allclose(a.step(0.0, Q0, qd, ref), b.step(0.0, Q0, qd, ref), atol=1e-9)
+    with pytest.raises(ValueError, match="frame_rpy"):
+        make_law("impedance", model, LAWS["impedance"].Gains(frame_rpy=(0.3, 0.0, 0.0)))
