@@ -5,6 +5,9 @@
 S12.3 obstacles, with the roadmap (tree) rebuilt from the scenario's seed and parameters:
 ``cspace.png`` (C-obstacle raster, roadmap edges, planned path and executed motion on the torus
 [-pi, pi)^2) and ``workspace.png`` (obstacles and the arm every ~0.1 s).
+``--planner unicycle | apf | grid`` draws the base scenarios ``diffdrive_rrt`` (``tree.png``: tree rebuilt
+from the seed, plan, executed path; ``motion.png``), ``diffdrive_apf_laser`` (``motion.png``: potential
+contours, stroboscopic disc robot) and ``grid_navigation_function`` (``navigation_function.png``).
 ``python -m rc2_bringup.plots_planning ch12 OUT_DIR`` draws the pure-layer figures: unicycle RRT
 (003 Fig. S12.4), APF local minimum and escape (Fig. S12.5), navigation function (Fig. S12.7).
 """
@@ -30,7 +33,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 
 from rc2_planning.cspace import Circle, CSpaceGrid, PlanarArm, Polygon, torus_difference, wrap_angle
 
-__all__ = ["main", "plot_chapter12", "plot_cspace", "plot_workspace", "plots_from_bag"]
+__all__ = ["main", "mobile_plots_from_bag", "plot_chapter12", "plot_cspace", "plot_workspace", "plots_from_bag"]
 
 
 def _torus_polyline(ax: Axes, Q: np.ndarray, **kw: Any) -> None:
@@ -208,15 +211,138 @@ def plot_chapter12(out_dir: str | Path, seed: int = 0) -> list[Path]:
     return files
 
 
+def _odom_xyth(bag: Any, topic: str) -> np.ndarray:
+    from rc2_control.nodes._mobile_msgs import planar_pose
+
+    return np.array([planar_pose(m.pose.pose) for _t, m in bag.messages(topic)]).reshape(-1, 3)
+
+
+def _path_xyth(bag: Any, topic: str) -> np.ndarray:
+    from rc2_control.nodes._mobile_msgs import planar_pose
+
+    msgs = bag.messages(topic)
+    return np.array([planar_pose(ps.pose) for ps in msgs[-1][1].poses]).reshape(-1, 3) if msgs else np.zeros((0, 3))
+
+
+def _strobe(ax: Axes, Q: np.ndarray, radius: float, frames: int, color: str) -> None:
+    for k in np.linspace(0, Q.shape[0] - 1, frames).astype(int):
+        x, y, th = Q[k]
+        ax.add_patch(CirclePatch((x, y), radius, fill=False, color=color, lw=0.8))
+        ax.plot([x, x + radius * math.cos(th)], [y, y + radius * math.sin(th)], color=color, lw=0.8)
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def mobile_plots_from_bag(bag_dir: str | Path, out_dir: str | Path, kind: str) -> list[Path]:
+    """PNGs of the base scenarios: ``unicycle`` (diffdrive_rrt), ``apf`` (diffdrive_apf_laser), ``grid``
+    (grid_navigation_function); the tree of the unicycle RRT is rebuilt from the scenario's seed."""
+    from rc2_bringup import bagio
+    from rc2_planning.motion_problems import (
+        DIFFDRIVE_RADIUS,
+        FIG_S12_4_BOUNDS,
+        FIG_S12_4_GOAL,
+        FIG_S12_4_START,
+        FIG_S12_6_GOAL,
+        fig_s12_4_obstacles,
+        fig_s12_6_obstacles,
+    )
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with bagio.Bag(bag_dir) as bag:
+        if kind == "grid":
+            return [_grid_plot(bag, out)]
+        gt = _odom_xyth(bag, "/ground_truth/odom")
+        plan = _path_xyth(bag, "/plan") if kind == "unicycle" else np.zeros((0, 3))
+    files: list[Path] = []
+    if kind == "unicycle":
+        from rc2_planning.rrt import UnicycleRRT
+
+        obs = fig_s12_4_obstacles()
+        rrt = UnicycleRRT(obs, FIG_S12_4_BOUNDS, 0.3, [(0.5, 0.0), (0.5, 1.0), (0.5, -1.0), (-0.5, 0.0),
+                                                       (-0.5, 1.0), (-0.5, -1.0)], 1.0)
+        res = rrt.plan(FIG_S12_4_START, FIG_S12_4_GOAL, np.random.default_rng(4), 4000, 0.2, 0.1)
+        fig, ax = plt.subplots(figsize=(8, 5.5))
+        _draw_obstacles(ax, obs)
+        for ob in obs:
+            assert isinstance(ob, Circle)
+            ax.add_patch(CirclePatch(ob.center, ob.radius + 0.3, fill=False, ls="--", color="0.5"))
+        for i, par in enumerate(res.parents.tolist()):
+            if par >= 0:
+                ax.plot(res.tree[[par, i], 0], res.tree[[par, i], 1], color="tab:blue", lw=0.4, alpha=0.6)
+        ax.plot(plan[:, 0], plan[:, 1], color="0.35", lw=3, label="plan (/plan)")
+        ax.plot(gt[:, 0], gt[:, 1], color="tab:red", lw=1, label="executed (ground truth)")
+        ax.plot(*FIG_S12_4_GOAL, "r*", ms=12, label="goal")
+        ax.set_xlim(FIG_S12_4_BOUNDS[0], FIG_S12_4_BOUNDS[1])
+        ax.set_ylim(FIG_S12_4_BOUNDS[2], FIG_S12_4_BOUNDS[3])
+        ax.set_aspect("equal")
+        ax.set_title("diffdrive_rrt: unicycle RRT, motion primitives (tree: chords; dashed: grown by 0.3 m)")
+        ax.legend(loc="upper left", fontsize=7)
+        files.append(_save(fig, out / "tree.png"))
+        goal = FIG_S12_4_GOAL
+    else:
+        obs = fig_s12_6_obstacles()
+        goal = FIG_S12_6_GOAL
+    fig, ax = plt.subplots(figsize=(8, 5))
+    if kind == "apf":
+        from rc2_planning.potential import PotentialField
+
+        field = PotentialField((float(goal[0]), float(goal[1])), obs, ka=1.0, kr=0.02, eta0=0.6, rho=DIFFDRIVE_RADIUS)
+        X, Y = np.meshgrid(np.linspace(-0.5, 4.5, 250), np.linspace(-1.5, 1.5, 150))
+        ax.contour(X, Y, np.minimum(field.potential(np.stack([X, Y], axis=-1)), 10.0), levels=30, linewidths=0.5)
+    _draw_obstacles(ax, obs)
+    ax.plot(gt[:, 0], gt[:, 1], color="tab:red", lw=1.2, label="executed (ground truth)")
+    _strobe(ax, gt, DIFFDRIVE_RADIUS, 16, "tab:blue")
+    ax.plot(*goal, "r*", ms=12, label="goal")
+    ax.set_aspect("equal")
+    ax.set_title(f"{'diffdrive_rrt' if kind == 'unicycle' else 'diffdrive_apf_laser'}: stroboscopic motion "
+                 f"(disc rho = {DIFFDRIVE_RADIUS} m)")
+    ax.legend(loc="upper left", fontsize=7)
+    files.append(_save(fig, out / "motion.png"))
+    return files
+
+
+def _grid_plot(bag: Any, out: Path) -> Path:
+    from rc2_planning.navfn import UNREACHED, navigation_function
+
+    _t, m = bag.messages("/map")[-1]
+    w, h, res = int(m.info.width), int(m.info.height), float(m.info.resolution)
+    ox, oy = m.info.origin.position.x, m.info.origin.position.y
+    occ = np.asarray(m.data, dtype=int).reshape(h, w) >= 50
+    fig, axs = plt.subplots(1, 2, figsize=(10, 5))
+    for ax, adj, topic in zip(axs, (1, 2), ("/plan_adjacency_1", "/plan")):
+        val = navigation_function(occ, (h - 1, w - 1), adj)
+        ax.imshow(occ, cmap="Greys", origin="lower", extent=(ox, ox + w * res, oy, oy + h * res))
+        for (r, c), v in np.ndenumerate(val):
+            if v != UNREACHED:
+                ax.text(ox + (c + 0.5) * res, oy + (r + 0.5) * res, str(v), ha="center", va="center", fontsize=8)
+        P = _path_xyth(bag, topic)
+        ax.plot(P[:, 0], P[:, 1], color="tab:red", lw=2, marker="o", ms=3)
+        ax.set_title(f"{adj}-adjacency ({topic}): {P.shape[0] - 1} moves")
+        ax.set_aspect("equal")
+    return _save(fig, out / "navigation_function.png")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m rc2_bringup.plots_planning BAG_DIR OUT_DIR``."""
     ap = argparse.ArgumentParser(description="PNG plots of a planar_2r_prm run (C-space roadmap/path, "
                                              "workspace strobe)")
     ap.add_argument("bag", help="bag directory, or 'ch12' for the pure-layer figures (unicycle RRT, APF, navfn)")
     ap.add_argument("out")
-    ap.add_argument("--planner", choices=("prm", "rrt"), default="prm", help="the scenario's planner (default prm)")
+    ap.add_argument("--planner", choices=("prm", "rrt", "unicycle", "apf", "grid"), default="prm",
+                    help="the scenario: prm / rrt (planar_2r_*), unicycle (diffdrive_rrt), apf (diffdrive_apf_laser), "
+                         "grid (grid_navigation_function) (default prm)")
     args = ap.parse_args(argv)
-    files = plot_chapter12(args.out) if args.bag == "ch12" else plots_from_bag(args.bag, args.out, args.planner)
+    if args.bag == "ch12":
+        files = plot_chapter12(args.out)
+    elif args.planner in ("unicycle", "apf", "grid"):
+        files = mobile_plots_from_bag(args.bag, args.out, args.planner)
+    else:
+        files = plots_from_bag(args.bag, args.out, args.planner)
     for p in files:
         print(p)
     return 0

@@ -38,13 +38,17 @@ import numpy as np
 import numpy.typing as npt
 
 from rc2_planning.cspace import Circle, FloatArray, Obstacle, Polygon
+from rc2_planning.rrt import unicycle_arc
 
 __all__ = [
     "DescentResult",
     "PotentialField",
+    "ReactiveParams",
     "descend",
     "local_minimum_setup",
+    "reactive_command",
     "scan_force",
+    "simulate_reactive",
     "simulate_scan",
 ]
 
@@ -323,3 +327,73 @@ def scan_force(pose: npt.ArrayLike, angles: npt.ArrayLike, ranges: npt.ArrayLike
         grad = -np.array([[math.cos(a), math.sin(a)]])
         F += _repulsive(eta, grad, kr, eta0, gamma)[0]
     return F
+
+
+# ----------------------------------------------------------------------------- reactive unicycle
+@dataclass(frozen=True)
+class ReactiveParams:
+    """Reactive potential-field driving of a disc unicycle from a laser scan (003 Fig. S12.6).
+
+    Attributes:
+        ka: attractive (paraboloid) gain [1/s]. kr: repulsive gain. eta0: range of influence [m].
+        rho: robot radius [m] (eta_i - rho). jump: range jump that splits two obstacles in a scan [m].
+        v_max: largest forward speed [m/s]. omega_max: largest turn rate [rad/s].
+        k_omega: heading gain [1/s]. goal_tolerance: distance at which the robot stops [m].
+    """
+
+    ka: float = 1.0
+    kr: float = 0.05
+    eta0: float = 0.6
+    rho: float = 0.25
+    jump: float = 0.2
+    v_max: float = 0.5
+    omega_max: float = 2.0
+    k_omega: float = 3.0
+    goal_tolerance: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not (self.ka > 0.0 and self.kr >= 0.0 and self.eta0 > 0.0 and self.rho >= 0.0 and self.jump > 0.0
+                and self.v_max > 0.0 and self.omega_max > 0.0 and self.k_omega > 0.0 and self.goal_tolerance >= 0.0):
+            raise ValueError(f"invalid reactive parameters {self}")
+
+
+def reactive_command(pose: npt.ArrayLike, goal: npt.ArrayLike, angles: npt.ArrayLike, ranges: npt.ArrayLike,
+                     p: ReactiveParams) -> tuple[float, float, FloatArray]:
+    """(v, omega, total force) of the reactive planner for a unicycle at ``pose`` (x, y, theta).
+
+    The total force f = k_a (p_g - p) + scan_force(...) is the reference velocity of a point robot
+    (003 §12.6: the force as a velocity command); a unicycle cannot move sideways, so it turns
+    towards the force, omega = k_omega wrap(atan2(f_y, f_x) - theta) (limited to omega_max), and
+    drives along its heading with the force's component there, v = min(v_max, |f| cos e) (never
+    backwards: it turns on the spot while the force points behind it). Zero within goal_tolerance.
+    """
+    q = np.asarray(pose, dtype=np.float64)
+    e = np.asarray(goal, dtype=np.float64)[:2] - q[:2]
+    f = p.ka * e + scan_force(q, angles, ranges, p.rho, p.kr, p.eta0, p.jump)
+    if float(np.linalg.norm(e)) <= p.goal_tolerance:
+        return 0.0, 0.0, f
+    err = math.atan2(f[1], f[0]) - float(q[2])
+    err = (err + math.pi) % (2.0 * math.pi) - math.pi
+    v = min(p.v_max, max(0.0, float(np.linalg.norm(f)) * math.cos(err)))
+    w = max(-p.omega_max, min(p.omega_max, p.k_omega * err))
+    return v, w, f
+
+
+def simulate_reactive(start: npt.ArrayLike, goal: npt.ArrayLike, obstacles: Sequence[Obstacle], p: ReactiveParams,
+                      dt: float, steps: int, angles: npt.ArrayLike, range_max: float,
+                      first_command_step: int = 1) -> FloatArray:
+    """Closed loop of :func:`reactive_command` on the exact unicycle, a scan per step: postures (steps + 1, 3).
+
+    The command computed at step k (from the pose and the scan there) is held over [k dt, (k + 1) dt];
+    steps before ``first_command_step`` stand still (the simulator's first step is taken before the
+    first command arrives).
+    """
+    q = np.asarray(start, dtype=np.float64).copy()
+    out = [q.copy()]
+    for k in range(steps):
+        v = w = 0.0
+        if k >= first_command_step:
+            v, w, _f = reactive_command(q, goal, angles, simulate_scan(q, obstacles, angles, range_max), p)
+        q = unicycle_arc(q, v, w, dt)[0]
+        out.append(q.copy())
+    return np.array(out)

@@ -35,7 +35,7 @@ from rc2_planning.cspace import (
 )
 from rc2_planning.prm import PlanResult
 
-__all__ = ["RRT", "RRTConnect", "TreeParams", "UnicycleRRT", "UnicycleResult", "unicycle_arc"]
+__all__ = ["RRT", "RRTConnect", "TreeParams", "UnicycleRRT", "UnicycleResult", "timed_unicycle", "unicycle_arc"]
 
 TRAPPED, ADVANCED, REACHED = 0, 1, 2
 
@@ -318,3 +318,31 @@ class UnicycleRRT:
             m = max(2, math.ceil(abs(v) * self.duration / step) + 1)
             out.append(unicycle_arc(s, v, w, np.linspace(0.0, self.duration, m))[1:])
         return np.vstack(out)
+
+
+def timed_unicycle(result: UnicycleResult, dt: float) -> tuple[FloatArray, FloatArray]:
+    """The solution of a unicycle RRT as a timed posture sequence: times (m,) from 0 and postures (m, 3).
+
+    Each primitive (v, omega) is held for ``result.duration`` and sampled every ``dt`` (its end always
+    included), so a controller that applies the chord inputs of consecutive samples reproduces the
+    arcs exactly (003 Fig. S12.4: the path is a concatenation of the primitives). Headings are unwrapped.
+
+    Raises:
+        ValueError: no solution or dt <= 0.
+    """
+    if result.states is None:
+        raise ValueError(f"no unicycle solution to time: {result.reason}")
+    if not dt > 0.0:
+        raise ValueError(f"dt must be > 0, got {dt}")
+    m = max(1, round(result.duration / dt))
+    if abs(m * dt - result.duration) > 1e-9 * max(1.0, result.duration):
+        m = math.ceil(result.duration / dt)
+    tau = np.minimum(np.arange(1, m + 1) * dt, result.duration)
+    ts, qs = [np.zeros(1)], [result.states[:1].copy()]
+    s = result.states[0].copy()
+    for k, (v, w) in enumerate(result.controls):
+        arc = unicycle_arc(s, float(v), float(w), tau)
+        ts.append(k * result.duration + tau)
+        qs.append(arc)
+        s = arc[-1].copy()  # continuous heading (the tree stores it wrapped)
+    return np.concatenate(ts), np.vstack(qs)

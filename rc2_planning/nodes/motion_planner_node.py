@@ -49,19 +49,23 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from rc2_control.model import RobotModel
+from rc2_control.nodes._mobile_msgs import planar_pose, set_planar_pose
 from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_planning.cspace import Circle, Obstacle, PlanarArm, Polygon
 from rc2_planning.navfn import UNREACHED, descend_grid, navigation_function
 from rc2_planning.nodes.planner_node import joint_trajectory_msg
+from rc2_planning.ompl_backend import OMPLPlanner, OMPLUnavailable
 from rc2_planning.pathtools import PathTrajectory, shortcut, timed_spline
 from rc2_planning.planner import Plan
 from rc2_planning.prm import PRM, PlanResult, RoadmapParams
-from rc2_planning.rrt import RRT, RRTConnect, TreeParams
+from rc2_planning.rrt import RRT, RRTConnect, TreeParams, UnicycleRRT, timed_unicycle
 from rc2_planning.sync import SHAPES
 from rc2_planning.timing import TimingLaw
 
-PLANNERS = ("prm", "rrt", "rrt_connect")
+PLANNERS = ("prm", "rrt", "rrt_connect", "ompl_prm", "ompl_rrt", "ompl_rrtconnect")
+OMPL_NAMES = {"ompl_prm": "prm", "ompl_rrt": "rrt", "ompl_rrtconnect": "rrt_connect"}
+BASE_PLANNERS = ("navigation_function", "unicycle_rrt")
 OBSTACLE_SHAPES = ("box", "sphere", "cylinder")
 
 
@@ -91,6 +95,20 @@ class MotionPlannerParams:
     start_time_s: float = param(0.0, "header.stamp of scripted trajectories [sim s] (0 = on arrival)", low=0.0)
     obstacles: tuple[str, ...] = param((), "names of obstacles configured under obstacle.<name>.*")
     occupied_threshold: int = param(50, "map cells with this occupancy or more are obstacles", low=1, high=100)
+    ompl_time_limit_s: float = param(1.0, "OMPL planners: solve time [s] (wall)", low=1e-3, high=600.0)
+    base_planner: str = param("navigation_function", "base mode: navigation_function (map) or unicycle_rrt "
+                              "(obstacles, motion primitives)", choices=BASE_PLANNERS)
+    adjacency: int = param(2, "navigation function: 1 (side neighbours) or 2 (side and corner)", low=1, high=2)
+    robot_radius: float = param(0.3, "unicycle_rrt: radius the obstacles are grown by [m]", low=0.0, high=100.0)
+    primitive_speed: float = param(0.5, "unicycle_rrt: |v| of the primitives [m/s]", low=1e-6, high=100.0)
+    primitive_turn_rate: float = param(1.0, "unicycle_rrt: |omega| of the turning primitives [rad/s]", low=0.0,
+                                       high=100.0)
+    primitive_duration_s: float = param(1.0, "unicycle_rrt: time each primitive is held [s]", low=1e-3, high=100.0)
+    bounds: tuple[float, ...] = param((-5.0, 5.0, -5.0, 5.0), "unicycle_rrt: x_min, x_max, y_min, y_max [m]")
+    goal_tolerance: float = param(0.2, "unicycle_rrt: distance to the goal that ends the search [m]", low=1e-6)
+    frame_id: str = param("odom", "unicycle_rrt: frame of the plan (the mobile controller's odom frame)")
+    start_gate: bool = param(False, "subscribe to joint_states only once a scripted plan is published, so a "
+                             "simulator that expects this node (joint_states_subscriber) starts after it")
 
 
 @dataclass(frozen=True)
@@ -115,7 +133,8 @@ class GoalParams:
 class StartParams:
     """Start (``start.*``)."""
 
-    position: tuple[float, ...] = param((), "start joint position [rad] / (x, y) [m] (() = joint_states / odom)")
+    position: tuple[float, ...] = param((), "start joint position [rad] / (x, y) or (x, y, theta) [m, rad] "
+                                        "(() = joint_states / odom)")
 
 
 PARAMETER_GROUPS: dict[str, type[Any]] = {
@@ -147,6 +166,22 @@ def section_of(name: str, o: ObstacleParams) -> Obstacle | None:
     return Polygon.box((x, z), (o.size[0], o.size[2])) if abs(y) < 0.5 * o.size[1] else None
 
 
+def footprint_of(name: str, o: ObstacleParams) -> Obstacle:
+    """The obstacle seen from above (world x-y), for a mobile base: disc for spheres and upright cylinders.
+
+    Raises:
+        ValueError: wrong number of coordinates or sizes.
+    """
+    if len(o.position) != 3:
+        raise ValueError(f"obstacle.{name}.position must have 3 values, got {list(o.position)}")
+    x, y = float(o.position[0]), float(o.position[1])
+    if o.shape in ("sphere", "cylinder"):
+        return Circle((x, y), o.radius)
+    if len(o.size) != 3:
+        raise ValueError(f"obstacle.{name}.size must have 3 values, got {list(o.size)}")
+    return Polygon.box((x, y), (o.size[0], o.size[1]))
+
+
 def grid_cells(msg: OccupancyGrid, threshold: int) -> np.ndarray:
     """Occupied cells of a map (rows = y, columns = x): bool (height, width); unknown (-1) counts as occupied."""
     w, h = int(msg.info.width), int(msg.info.height)
@@ -176,7 +211,7 @@ class MotionPlannerNode(Node):
             self.param_obstacles: list[Obstacle] = []
             for name in self.p.obstacles:
                 op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
-                sec = section_of(name, op)
+                sec = section_of(name, op) if self.p.mode == "arm" else footprint_of(name, op)
                 if sec is not None:
                     self.param_obstacles.append(sec)
             if self.p.mode == "arm":
@@ -187,11 +222,19 @@ class MotionPlannerNode(Node):
                 vel = self._per_joint(self.p.velocity_limit, "velocity_limit")
                 self.vmax: np.ndarray = np.asarray(self.model.velocity_limit, dtype=float) if vel is None else vel
                 self.amax = self._per_joint(self.p.acceleration_limit, "acceleration_limit")
+                if self.p.planner in OMPL_NAMES:
+                    OMPLPlanner(self.arm, OMPL_NAMES[self.p.planner])  # ompl missing: refused at start-up
             else:
                 self.n = 2
+                b = self.p.bounds
+                if len(b) != 4 or b[0] >= b[1] or b[2] >= b[3]:
+                    raise ValueError(f"bounds must be x_min < x_max, y_min < y_max, got {list(self.p.bounds)}")
             for what, vals in (("start.position", self.sp.position), ("goal.position", self.gp.position)):
-                if vals and len(vals) != self.n:
-                    raise ValueError(f"{what}: expected {self.n} values, got {len(vals)}")
+                ok = (self.n,) if self.p.mode == "arm" or what == "goal.position" else (2, 3)
+                if vals and len(vals) not in ok:
+                    raise ValueError(f"{what}: expected {' or '.join(map(str, ok))} values, got {len(vals)}")
+        except OMPLUnavailable as exc:
+            raise rosutil.ParameterError(f"node '{self.get_name()}': planner {self.p.planner}: {exc}") from exc
         except (ValueError, TypeError) as exc:
             raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
         self.start: np.ndarray | None = np.asarray(self.sp.position, dtype=float) if self.sp.position else None
@@ -211,8 +254,20 @@ class MotionPlannerNode(Node):
             if self.start is None:
                 self.create_subscription(Odometry, "odom", self.on_odom, 10)
         self.scripted_pending = bool(self.gp.position)
+        self.gated = False
         if self.scripted_pending and self.start is not None and self.p.mode == "arm":
             self._scripted()
+        elif (self.scripted_pending and self.start is not None and self.p.mode == "base"
+              and self.p.base_planner == "unicycle_rrt"):
+            self._scripted_base()
+        if not self.p.start_gate or not self.scripted_pending:
+            self._open_gate()
+
+    def _open_gate(self) -> None:
+        """Subscribe to joint_states (content unused): a simulator expecting this node may start now."""
+        if self.p.start_gate and not self.gated:
+            self.gated = True
+            self.create_subscription(JointState, "joint_states", lambda _msg: None, rosutil.STATE_QOS)
 
     # ------------------------------------------------------------------------- helpers
     def _per_joint(self, values: tuple[float, ...], name: str) -> np.ndarray | None:
@@ -269,7 +324,13 @@ class MotionPlannerNode(Node):
             raise Refused(f"the goal {q1.tolist()} is inside an obstacle")
         rng = np.random.default_rng(self.p.seed)
         res: PlanResult
-        if self.p.planner == "prm":
+        if self.p.planner in OMPL_NAMES:
+            try:
+                res = OMPLPlanner(arm, OMPL_NAMES[self.p.planner], self.p.ompl_time_limit_s,
+                                  self.p.check_step).plan(q0, q1, rng)
+            except OMPLUnavailable as exc:
+                raise Refused(str(exc)) from exc
+        elif self.p.planner == "prm":
             if self.prm is None or self.prm.arm is not arm:
                 self.prm = PRM(arm, RoadmapParams(self.p.samples, self.p.max_neighbours, self.p.max_distance,
                                                   self.p.check_step)).build(rng)
@@ -360,6 +421,9 @@ class MotionPlannerNode(Node):
         self.prm = None
         self._arm_cache = None
         self.diag.update(map_cells=f"{msg.info.width}x{msg.info.height}")
+        if (self.scripted_pending and self.p.mode == "base" and self.p.base_planner == "navigation_function"
+                and (self.start is not None or self.base_xy is not None)):
+            self._scripted_base()
 
     def on_joint_states(self, msg: JointState) -> None:
         try:
@@ -392,20 +456,56 @@ class MotionPlannerNode(Node):
 
     def on_odom(self, msg: Odometry) -> None:
         p = msg.pose.pose.position
-        if math.isfinite(p.x) and math.isfinite(p.y):
+        x, y, th = planar_pose(msg.pose.pose)
+        if math.isfinite(x) and math.isfinite(y) and math.isfinite(th):
             self.base_xy = np.array([p.x, p.y])
+            self.base_pose = np.array([x, y, th])
+            if self.scripted_pending and self.start is None and (
+                    self.p.base_planner == "unicycle_rrt" or self.map_msg is not None):
+                self._scripted_base()
 
-    def on_goal_pose(self, msg: PoseStamped) -> None:
+    def _scripted_base(self) -> None:
+        self.scripted_pending = False
+        goal = PoseStamped()
+        goal.header.stamp = rosutil.s_to_stamp(self.p.start_time_s)
+        goal.pose.position.x, goal.pose.position.y = (float(v) for v in self.gp.position[:2])
+        goal.pose.orientation.w = 1.0
+        self.on_goal_pose(goal, "scripted goal")
+        if self.p.start_gate:
+            self._open_gate()
+
+    def plan_unicycle(self, start: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Timed postures (t from 0, (m, 3)) from start (x, y, theta) to within goal_tolerance of goal.
+
+        Raises:
+            Refused: non-finite input or no path within the budget.
+        """
+        if start.size != 3 or not np.all(np.isfinite(start)) or not np.all(np.isfinite(goal)):
+            raise Refused(f"unicycle_rrt needs a finite start (x, y, theta) and goal (x, y), got "
+                          f"{start.tolist()} and {goal.tolist()}")
+        v, w = self.p.primitive_speed, self.p.primitive_turn_rate
+        rrt = UnicycleRRT(self.param_obstacles, self.p.bounds, self.p.robot_radius,
+                          [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], self.p.primitive_duration_s)
+        res = rrt.plan(start, goal, np.random.default_rng(self.p.seed), self.p.max_iterations,
+                       self.p.goal_tolerance, self.p.goal_bias)
+        if not res.success:
+            raise Refused(f"no collision-free unicycle path: {res.reason}")
+        return timed_unicycle(res, self.p.sample_period_s)
+
+    def on_goal_pose(self, msg: PoseStamped, source: str = "goal pose") -> None:
+        if self.p.base_planner == "unicycle_rrt":
+            self._on_goal_unicycle(msg, source)
+            return
         try:
             if self.map_msg is None:
                 raise Refused("no map received on 'map'")
             goal = np.array([msg.pose.position.x, msg.pose.position.y])
-            start = self.start if self.start is not None else self.base_xy
+            start = self.start[:2] if self.start is not None else self.base_xy
             if start is None:
                 raise Refused("no start position known (give start.position or publish odom)")
             cells = self.plan_base(start, goal)
         except Refused as exc:
-            self._refuse("goal pose", str(exc))
+            self._refuse(source, str(exc))
             return
         info = self.map_msg.info
         path = Path()
@@ -421,6 +521,34 @@ class MotionPlannerNode(Node):
         self.plan_pub.publish(path)
         self.n_published += 1
         self.diag.set("ok", f"published a grid path of {len(cells)} cells", 0.0, plans_published=self.n_published)
+
+    def _on_goal_unicycle(self, msg: PoseStamped, source: str) -> None:
+        try:
+            goal = np.array([msg.pose.position.x, msg.pose.position.y])
+            start = self.start if self.start is not None else getattr(self, "base_pose", None)
+            if start is None:
+                raise Refused("no start posture known (give start.position or publish odom)")
+            if start.size == 2:
+                start = np.array([start[0], start[1], 0.0])
+            t, q = self.plan_unicycle(start, goal)
+        except Refused as exc:
+            self._refuse(source, str(exc))
+            return
+        t0 = rosutil.stamp_to_s(msg.header.stamp)
+        path = Path()
+        path.header.stamp = msg.header.stamp
+        path.header.frame_id = self.p.frame_id
+        for tj, qj in zip(t, q):
+            ps = PoseStamped()
+            ps.header.frame_id = self.p.frame_id
+            ps.header.stamp = rosutil.s_to_stamp(t0 + float(tj))
+            set_planar_pose(ps.pose, float(qj[0]), float(qj[1]), float(qj[2]))
+            path.poses.append(ps)
+        self.plan_pub.publish(path)
+        self.n_published += 1
+        self.diag.set("ok", f"published a unicycle path of {t[-1]:.4g} s ({q.shape[0]} poses)", 0.0,
+                      plans_published=self.n_published)
+        self.log.info(f"unicycle path of {t[-1]:.4g} s published")
 
     def plan_base(self, start: np.ndarray, goal: np.ndarray) -> list[tuple[int, int]]:
         """Cells from start to goal (navigation function, 2-adjacency); raises Refused."""
@@ -440,10 +568,10 @@ class MotionPlannerNode(Node):
             return r, c
 
         s, g = cell(start, "start"), cell(goal, "goal")
-        val = navigation_function(occ, g, 2)
+        val = navigation_function(occ, g, self.p.adjacency)
         if val[s] == UNREACHED:
             raise Refused("the goal is not reachable from the start on this map")
-        return descend_grid(val, s, 2)
+        return descend_grid(val, s, self.p.adjacency)
 
 
 def main(argv: list[str] | None = None) -> int:

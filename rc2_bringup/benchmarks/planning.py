@@ -1,18 +1,19 @@
-"""``rc2 bench motionplan``: rc2's PRM / RRT / RRT-Connect against OMPL's on the 2R problems of 003 Fig. S12.3.
+"""``rc2 bench planning``: rc2's PRM / RRT / RRT-Connect against OMPL's on the 2R problems of 003 Fig. S12.3.
 
 Both libraries solve the same problems (rc2_planning.motion_problems: the Fig. S12.3 query and its
-reverse) on the same configuration torus (OMPL: a compound of two SO2 spaces) with the same
-collision checker (rc2's exact link-obstacle test; OMPL calls it once per state, every 0.01 rad
-along its motions, as rc2's dense check does). Measured per planner pair over ``--seeds`` seeds,
-side by side in one run: success rate within the budgets, median solve time, median path length
-(torus distance d3 of the unwrapped path, raw and after each library's own simplification), and
-rc2/OMPL ratios. OMPL is the optional ``ompl`` package (PyPI bindings); without it only rc2 runs.
+reverse) through the same planner interface (OMPL through rc2_planning.ompl_backend.OMPLPlanner) on
+the same configuration torus (OMPL: a compound of two SO2 spaces) with the same collision checker
+(rc2's exact link-obstacle test; OMPL calls it once per state, every 0.01 rad along its motions, as
+rc2's dense check does). Measured per planner pair over ``--seeds`` seeds, side by side in one run:
+success rate within the budgets, median solve time, median path length (torus distance d3 of the
+unwrapped path, raw and after the same random shortcutting, rc2_planning.pathtools.shortcut, for
+both), and rc2/OMPL ratios. OMPL is the optional ``ompl`` package (PyPI bindings); without it only
+rc2 runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import gc
 import sys
 import time
 from collections.abc import Callable
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rc2_planning.cspace import PlanarArm, unwrap_path
+from rc2_planning.cspace import PlanarArm
 from rc2_planning.motion_problems import FIG_S12_3_GOAL, FIG_S12_3_START, fig_s12_3_obstacles, planar_2r_arm
 from rc2_planning.pathtools import path_length, shortcut
 from rc2_planning.prm import PRM, RoadmapParams
@@ -75,52 +76,26 @@ def rc2_solve(arm: PlanarArm, planner: str, qs: np.ndarray, qg: np.ndarray,
 
 def ompl_solver(arm: PlanarArm, time_limit: float) -> Callable[[str, np.ndarray, np.ndarray, int],
                                                                  tuple[float, np.ndarray | None, np.ndarray | None]]:
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
+    """OMPL through rc2's backend (rc2_planning.ompl_backend): raw path, and the same shortcut as rc2's."""
+    from rc2_planning.ompl_backend import OMPLPlanner
 
-    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    planners = {name: OMPLPlanner(arm, name, time_limit, CHECK_STEP) for name in PLANNERS}
 
     def solve(planner: str, qs: np.ndarray, qg: np.ndarray, seed: int) -> tuple[float, np.ndarray | None,
                                                                                 np.ndarray | None]:
-        ou.RNG.setSeed(seed + 1)  # OMPL seeds must be > 0
-        sp = ob.CompoundStateSpace()
-        sp.addSubspace(ob.SO2StateSpace(), 1.0)
-        sp.addSubspace(ob.SO2StateSpace(), 1.0)
-        ss = og.SimpleSetup(sp)
-        ss.setStateValidityChecker(lambda s: arm.is_free(np.array([s[0].value, s[1].value])))
-        si = ss.getSpaceInformation()
-        si.setStateValidityCheckingResolution(CHECK_STEP / sp.getMaximumExtent())
-        a, b = sp.allocState(), sp.allocState()
-        a[0].value, a[1].value = (float(v) for v in qs)
-        b[0].value, b[1].value = (float(v) for v in qg)
-        ss.setStartAndGoalStates(a, b)
-        ss.setPlanner({"prm": og.PRM, "rrt": og.RRT, "rrt_connect": og.RRTConnect}[planner](si))
+        rng = np.random.default_rng(seed)
         t0 = time.perf_counter()
-        ss.solve(time_limit)
+        res = planners[planner].plan(qs, qg, rng)
         t = time.perf_counter() - t0
-        if not ss.haveExactSolutionPath():
-            del ss, si, sp
-            gc.collect()
+        if res.path is None:
             return t, None, None
-
-        def states(setup: og.SimpleSetup) -> np.ndarray:
-            p = setup.getSolutionPath()
-            return unwrap_path(np.array([[p.getState(i)[0].value, p.getState(i)[1].value]
-                                         for i in range(p.getStateCount())]))
-
-        raw = states(ss)
-        ss.simplifySolution(0.5)
-        simple = states(ss)
-        del ss, si, sp
-        gc.collect()
-        return t, raw, simple
+        return t, res.path, shortcut(arm, res.path, rng, 100, CHECK_STEP)
 
     return solve
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="rc2 bench motionplan", description=__doc__.splitlines()[0].split(": ", 1)[-1])
+    ap = argparse.ArgumentParser(prog="rc2 bench planning", description=__doc__.splitlines()[0].split(": ", 1)[-1])
     ap.add_argument("--seeds", type=int, default=5, help="seeds per planner and problem (default 5)")
     ap.add_argument("--ompl-time", type=float, default=1.0, help="OMPL solve time limit [s] (default 1)")
     ap.add_argument("--no-ompl", action="store_true", help="rc2 only")
@@ -131,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_ompl:
         try:
             ompl = ompl_solver(arm, args.ompl_time)
-        except ImportError as exc:
+        except ImportError as exc:  # rc2_planning.ompl_backend.OMPLUnavailable says what to install
             print(f"ompl not available ({exc}): rc2 only")
     print(f"budgets: rc2 PRM {PRM_PARAMS.samples} samples / {PRM_PARAMS.max_neighbours} neighbours / "
           f"{PRM_PARAMS.max_distance} rad; rc2 RRT(-Connect) {TREE_PARAMS.max_iterations} iterations, step "

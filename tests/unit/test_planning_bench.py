@@ -1,8 +1,8 @@
-"""``rc2 bench motionplan`` (rc2_bringup.benchmarks.motionplan): both libraries solve the same Fig. S12.3 problem.
+"""``rc2 bench planning`` (rc2_bringup.benchmarks.planning): both libraries solve the same Fig. S12.3 problem.
 
 OMPL is the independent oracle here: its RRT-Connect, on the same torus with the same checker, finds
 the problem solvable, and its path passes rc2's dense check (the two agree on what is free). Speed is
-measured by ``rc2 bench motionplan``, not asserted (a shared machine is noisy).
+measured by ``rc2 bench planning``, not asserted (a shared machine is noisy).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import re
 import numpy as np
 import pytest
 
-from rc2_bringup.benchmarks.motionplan import main, ompl_solver
+from rc2_bringup.benchmarks.planning import main, ompl_solver
 from rc2_planning.cspace import torus_difference
 from rc2_planning.motion_problems import FIG_S12_3_GOAL, FIG_S12_3_START, fig_s12_3_obstacles, planar_2r_arm
 
