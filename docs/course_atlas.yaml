@@ -670,3 +670,48 @@ entries:
   code: rc2_control.laws.adaptive.Adaptive
   test: tests/unit/test_laws.py::test_adaptive_estimates_an_unknown_tip_payload
   scenario: config/scenarios/planar_2r_adaptive_payload.yaml
+- item: 003 Problem 12.2
+  title: Torus distance d3 of revolute configurations (each difference the short way round), the local planner's metric.
+  code: rc2_planning.cspace.torus_distance
+  test: tests/unit/test_motion_planning.py::test_torus_distance_d3
+- item: 003 §12
+  title: 'Fig. S12.2: C-obstacle raster of a planar arm and the connected components of C_free on the torus.'
+  code: rc2_planning.cspace.CSpaceGrid
+  test: tests/unit/test_motion_planning.py::test_three_configurations_in_disjoint_components
+- item: 003 §12
+  title: 'Fig. S12.3: PRM (samples, max neighbours, max distance) for the 2R arm from [-pi/4, 3pi/4] to [5pi/8, -pi/2].'
+  code: rc2_planning.prm.PRM
+  test: tests/integration/test_motion_planning_scenarios.py::test_planned_motion_collision_free_and_reaches_goal
+  scenario: config/scenarios/planar_2r_prm.yaml
+- item: 003 §12
+  title: 'RRT and RRT-Connect on the configuration torus (the Fig. S12.3 problem).'
+  code: rc2_planning.rrt.RRT
+  test: tests/unit/test_motion_planning.py::test_planners_succeed_on_fig_s12_3
+  scenario: config/scenarios/planar_2r_rrt.yaml
+- item: 003 §12
+  title: 'OMPL (PRM, RRT, RRTConnect) as a backend of the same planner interface.'
+  code: rc2_planning.ompl_backend.OMPLPlanner
+  test: tests/unit/test_planning_backends.py::test_ompl_and_rc2_backends_solve_the_same_problem_collision_free
+- item: 003 §12
+  title: 'Fig. S12.4: RRT for a unicycle with motion primitives (exact arcs), tracked by the diffdrive.'
+  code: rc2_planning.rrt.UnicycleRRT
+  test: tests/integration/test_motion_planning_scenarios.py::test_diffdrive_rrt_follows_the_unicycle_plan_without_collision
+  scenario: config/scenarios/diffdrive_rrt.yaml
+- item: 003 §12
+  title: 'Fig. S12.5: local minimum of attractive + repulsive potentials (f = 0, Hessian > 0) and the randomised escape.'
+  code: rc2_planning.potential.local_minimum_setup
+  test: tests/unit/test_motion_planning.py::test_local_minimum_of_fig_s12_5_and_escape
+- item: 003 §12
+  title: 'Repulsive force k_r / eta^2 (1/eta - 1/eta0) grad eta (003 eq. (12.15)), attractive paraboloid / cone.'
+  code: rc2_planning.potential.PotentialField
+  test: tests/unit/test_motion_planning.py::test_forces_are_minus_gradients
+- item: 003 §12
+  title: 'Fig. S12.6: reactive potential fields from a laser scan for a disc robot (eta_i - rho) driving cmd_vel.'
+  code: rc2_planning.potential.reactive_command
+  test: tests/integration/test_motion_planning_scenarios.py::test_diffdrive_apf_laser_reaches_the_goal_without_collision
+  scenario: config/scenarios/diffdrive_apf_laser.yaml
+- item: 003 §12
+  title: 'Fig. S12.7: navigation function on an occupancy grid, 1- and 2-adjacency, cell (1, 1) to (7, 7).'
+  code: rc2_planning.navfn.navigation_function
+  test: tests/integration/test_motion_planning_scenarios.py::test_grid_navigation_function_plans_match_the_pure_layer
+  scenario: config/scenarios/grid_navigation_function.yaml
