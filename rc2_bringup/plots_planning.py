@@ -264,7 +264,7 @@ def mobile_plots_from_bag(bag_dir: str | Path, out_dir: str | Path, kind: str) -
 
         obs = fig_s12_4_obstacles()
         rrt = UnicycleRRT(obs, FIG_S12_4_BOUNDS, 0.3, [(0.5, 0.0), (0.5, 1.0), (0.5, -1.0), (-0.5, 0.0),
-                                                       (-0.5, 1.0), (-0.5, -1.0)], 1.0)
+                                                       (-0.5, 1.0), (-0.5, -1.0)], 1.0, check_step=0.01)
         res = rrt.plan(FIG_S12_4_START, FIG_S12_4_GOAL, np.random.default_rng(4), 4000, 0.2, 0.1)
         fig, ax = plt.subplots(figsize=(8, 5.5))
         _draw_obstacles(ax, obs)

@@ -2,7 +2,7 @@ description: >-
   003 Fig. S12.6: on-line planning with artificial potential fields from a laser scan. The diffdrive
   (a disc of radius rho = 0.25 m enclosing its footprint) drives from (0, 0, 0) to (4, 0) past two
   upright cylinders (ours: rc2_planning.motion_problems.fig_s12_6_obstacles()); the simulator's
-  360-beam scan (every state) gives each obstacle's nearest return, eta_i - rho enters the repulsive
+  360-beam scan (every state, 50 Hz) gives each obstacle's nearest return, eta_i - rho enters the repulsive
   force of 003 eq. (12.15) (k_r = 0.02, eta_0 = 0.6 m), the attractive paraboloid (k_a = 1) pulls to
   the goal, and reactive_apf turns the total force into cmd_vel (turn towards it, drive along the
   heading, v <= 0.5 m/s). No map, no plan. Plot: python -m rc2_bringup.plots_planning BAG OUT --planner apf.
@@ -13,7 +13,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
-      rate_hz: 100.0
+      rate_hz: 50.0
       mobile: {initial_pose: [0.0, 0.0, 0.0]}
       scan: {enabled: true, every: 1, beams: 360, range_max: 10.0}
       obstacles: [a, b]

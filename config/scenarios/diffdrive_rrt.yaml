@@ -4,7 +4,7 @@ description: >-
   each held 1 s, integrated exactly as arcs) among three upright cylinders (the figure's obstacles are
   lost; rc2_planning.motion_problems.fig_s12_4_obstacles()), grown by 0.3 m (the 0.25 m disc enclosing
   the footprint + 5 cm for tracking), until a node is within 0.2 m of (4, 0); the branch is published on
-  /plan (nav_msgs/Path, a pose every 0.01 s, from t = 0.01 s, the first step the base can answer) and
+  /plan (nav_msgs/Path, a pose every 0.02 s, from t = 0.02 s, the first step the base can answer; 50 Hz) and
   mobile_controller tracks it (tracking_nonlinear, 003 eqs. (11.74)-(11.75)) on the kinematic base. Seed 4: 15 primitives (two
   reversals), 15 s.
   Plots: python -m rc2_bringup.plots_planning BAG OUT --planner unicycle.
@@ -15,7 +15,7 @@ nodes:
   - module: sim
     name: sim
     parameters:
-      rate_hz: 100.0
+      rate_hz: 50.0
       mobile: {initial_pose: [0.0, 0.0, 0.0]}
       obstacles: [a, b, c]
       obstacle: &obstacles
@@ -38,8 +38,8 @@ nodes:
       primitive_duration_s: 1.0
       bounds: [-1.0, 5.0, -2.0, 2.0]
       goal_tolerance: 0.2
-      sample_period_s: 0.01
-      start_time_s: 0.01
+      sample_period_s: 0.02
+      start_time_s: 0.02
       start_gate: true
       obstacles: [a, b, c]
       obstacle: *obstacles

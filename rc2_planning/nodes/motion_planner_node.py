@@ -84,7 +84,8 @@ class MotionPlannerParams:
     max_iterations: int = param(3000, "RRT: samples before giving up", low=1, high=1000000)
     step_size: float = param(0.3, "RRT: longest extension [rad]", low=1e-3, high=10.0)
     goal_bias: float = param(0.1, "RRT: probability of sampling the goal", low=0.0, high=1.0)
-    check_step: float = param(0.01, "dense collision-check step [rad]", low=1e-4, high=0.01)
+    check_step: float = param(0.01, "dense collision-check step [rad] (arm) or [m] (unicycle_rrt)", low=1e-4,
+                              high=0.01)
     clearance: float = param(0.03, "smallest link-obstacle distance allowed [m]", low=0.0, high=1.0)
     shortcut_attempts: int = param(100, "random shortcut attempts (0 = keep the raw path)", low=0, high=100000)
     timing_law: str = param("quintic", "rest-to-rest law of every path segment, or spline (C2 through the "
@@ -95,7 +96,8 @@ class MotionPlannerParams:
     start_time_s: float = param(0.0, "header.stamp of scripted trajectories [sim s] (0 = on arrival)", low=0.0)
     obstacles: tuple[str, ...] = param((), "names of obstacles configured under obstacle.<name>.*")
     occupied_threshold: int = param(50, "map cells with this occupancy or more are obstacles", low=1, high=100)
-    ompl_time_limit_s: float = param(1.0, "OMPL planners: solve time [s] (wall)", low=1e-3, high=600.0)
+    ompl_time_limit_s: float = param(5.0, "OMPL planners: solve time [s] (wall; a loaded machine needs margin)",
+                                     low=1e-3, high=600.0)
     base_planner: str = param("navigation_function", "base mode: navigation_function (map) or unicycle_rrt "
                               "(obstacles, motion primitives)", choices=BASE_PLANNERS)
     adjacency: int = param(2, "navigation function: 1 (side neighbours) or 2 (side and corner)", low=1, high=2)
@@ -485,7 +487,8 @@ class MotionPlannerNode(Node):
                           f"{start.tolist()} and {goal.tolist()}")
         v, w = self.p.primitive_speed, self.p.primitive_turn_rate
         rrt = UnicycleRRT(self.param_obstacles, self.p.bounds, self.p.robot_radius,
-                          [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], self.p.primitive_duration_s)
+                          [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], self.p.primitive_duration_s,
+                          check_step=self.p.check_step)  # [m] here: every primitive checked every <= 1 cm
         res = rrt.plan(start, goal, np.random.default_rng(self.p.seed), self.p.max_iterations,
                        self.p.goal_tolerance, self.p.goal_bias)
         if not res.success:

@@ -103,9 +103,10 @@ def _clearance(xy: np.ndarray, obstacles) -> np.ndarray:  # type: ignore[no-unty
     return np.min(np.stack([ob.point_distance(xy) for ob in obstacles]), axis=0)
 
 
+BASE_DT = 0.02  # [s] the base scenarios run at 50 Hz
 # The kinematic base integrates each step's command exactly, and the plan's chord inputs between
-# samples 0.01 s apart are the primitive's (v, omega) to 1e-5 relative (chord vs arc of 0.01 rad), so
-# the tracked posture stays on the plan far below this; the collision margin planned is 5 cm.
+# samples 0.02 s apart are the primitive's (v, omega) to 2e-5 relative (chord vs arc of 0.02 rad), so
+# the tracked posture stays on the plan far below this (measured 9e-7 m); the planned margin is 5 cm.
 RRT_TRACK_TOL = 0.01  # [m]
 
 
@@ -118,13 +119,13 @@ def test_diffdrive_rrt_follows_the_unicycle_plan_without_collision(run_scenario,
     poses = plans[0][1].poses
     tp = np.array([_stamp(ps.header) for ps in poses])
     qp = np.array([planar_pose(ps.pose) for ps in poses])
-    # the plan is the pure layer's: same problem, seed 4, sampled every 0.01 s from t = 0.01 s
+    # the plan is the pure layer's: same problem, seed 4, sampled every step from t = one step
     v, w = 0.5, 1.0
     rrt = UnicycleRRT(fig_s12_4_obstacles(), FIG_S12_4_BOUNDS, 0.3,
-                      [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], 1.0)
+                      [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], 1.0, check_step=0.01)
     pure = rrt.plan(FIG_S12_4_START, FIG_S12_4_GOAL, np.random.default_rng(4), 4000, 0.2, 0.1)
-    t_ref, q_ref = timed_unicycle(pure, 0.01)
-    assert tp.shape == t_ref.shape and np.allclose(tp, 0.01 + t_ref, atol=1e-9)
+    t_ref, q_ref = timed_unicycle(pure, BASE_DT)
+    assert tp.shape == t_ref.shape and np.allclose(tp, BASE_DT + t_ref, atol=1e-9)
     assert np.allclose(qp[:, :2], q_ref[:, :2], atol=1e-9)
     assert np.allclose(torus_difference(qp[:, 2], q_ref[:, 2]), 0.0, atol=1e-9)
     assert np.any(pure.controls[:, 0] < 0.0), "the tree's branch reverses (motion primitives both ways)"
@@ -161,10 +162,10 @@ def test_diffdrive_apf_laser_reaches_the_goal_without_collision(run_scenario, tm
     assert np.max(np.abs(q[:, 1])) > DIFFDRIVE_RADIUS
     # the same law in the pure layer (scan ray-cast there) gives the same motion
     angles = -math.pi + 2.0 * math.pi / 360 * np.arange(360)
-    k = round(float(t[-1]) / 0.01)
+    k = round(float(t[-1]) / BASE_DT)
     pure = simulate_reactive(FIG_S12_6_START, FIG_S12_6_GOAL, obstacles,
-                             ReactiveParams(ka=1.0, kr=0.02, eta0=0.6, rho=DIFFDRIVE_RADIUS), 0.01, k, angles, 10.0)
-    steps = np.round(t / 0.01).astype(int)
+                             ReactiveParams(ka=1.0, kr=0.02, eta0=0.6, rho=DIFFDRIVE_RADIUS), BASE_DT, k, angles, 10.0)
+    steps = np.round(t / BASE_DT).astype(int)
     dev = np.linalg.norm(q[:, :2] - pure[steps, :2], axis=1)
     assert dev.max() <= APF_PURE_TOL, f"deviation from the pure loop {dev.max():.4g} m"
     for png in mobile_plots_from_bag(res.bag_dir, tmp_path, "apf"):

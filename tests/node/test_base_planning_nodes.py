@@ -186,7 +186,7 @@ def test_motion_planner_unicycle_rrt_plan_is_the_pure_one(harness) -> None:  # t
     t = np.array([rosutil.stamp_to_s(ps.header.stamp) for ps in msg.poses])
     v, w = 0.5, 1.0
     rrt = UnicycleRRT(fig_s12_4_obstacles(), FIG_S12_4_BOUNDS, 0.3,
-                      [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], 1.0)
+                      [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], 1.0, check_step=0.01)
     t_ref, q_ref = timed_unicycle(rrt.plan(FIG_S12_4_START, FIG_S12_4_GOAL, np.random.default_rng(4), 4000, 0.2,
                                            0.1), 0.01)
     assert np.allclose(t, 0.01 + t_ref, atol=1e-9) and np.allclose(q[:, :2], q_ref[:, :2], atol=1e-9)

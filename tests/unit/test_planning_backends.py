@@ -89,7 +89,7 @@ def test_ompl_missing_gives_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> No
 def test_timed_unicycle_path_is_the_primitives_and_collision_free() -> None:
     v, w = 0.5, 1.0
     rrt = UnicycleRRT(fig_s12_4_obstacles(), FIG_S12_4_BOUNDS, 0.3,
-                      [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], 1.0)
+                      [(v, 0.0), (v, w), (v, -w), (-v, 0.0), (-v, w), (-v, -w)], 1.0, check_step=0.01)
     res = rrt.plan(FIG_S12_4_START, FIG_S12_4_GOAL, np.random.default_rng(4), 4000, 0.2, 0.1)
     assert res.states is not None
     t, q = timed_unicycle(res, 0.01)
