@@ -11,9 +11,9 @@ Subscribes ``odom`` (nav_msgs/Odometry; remap to ``ground_truth/odom`` for perfe
 
 Odom k is answered once a scan stamped in [t_k - ``max_scan_age_s``, t_k] is held (0 = the scan of the
 same state: the simulator's ``scan.every: 1``), so each command depends only on state k and the run
-is reproducible under lockstep. Malformed scans (ranges and angles of different sizes, NaN angles) and
-non-finite odometry are rejected with a throttled error and /diagnostics; the last valid command is
-never replaced by garbage.
+is reproducible under lockstep. Malformed scans (fewer than two beams, non-finite angles, a fan wider
+than a turn) and non-finite odometry are rejected with a throttled error and a WARN on /diagnostics;
+a command that still comes out non-finite is replaced by zero, never sent.
 
 References:
     003 §12.6, Fig. S12.6 (on-line planning from a laser scan, eta_i - rho), eq. (12.15); docs/motion_planning.md.
@@ -91,13 +91,15 @@ class ReactiveApfNode(Node):
     def on_scan(self, msg: LaserScan) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
         r = np.asarray(msg.ranges, dtype=float)
-        ang = msg.angle_min + msg.angle_increment * np.arange(r.size)
-        if r.size < 2 or not (math.isfinite(msg.angle_min) and math.isfinite(msg.angle_increment)
-                              and msg.angle_increment > 0.0):
+        if r.size < 2 or not (math.isfinite(msg.angle_min) and abs(msg.angle_min) <= 2.0 * math.pi
+                              and math.isfinite(msg.angle_increment)
+                              and 0.0 < msg.angle_increment * r.size <= 2.0 * math.pi + 1e-6):
             self.reject("scan", f"scan refused: {r.size} ranges, angle_min {msg.angle_min}, increment "
                         f"{msg.angle_increment}", t)
             return
-        r = np.where(np.isnan(r) | (r < msg.range_min) | (r > msg.range_max), np.inf, r)  # no return
+        ang = msg.angle_min + msg.angle_increment * np.arange(r.size)
+        with np.errstate(invalid="ignore"):  # NaN range limits compare False: those beams read no return
+            r = np.where(np.isnan(r) | ~(r >= msg.range_min) | ~(r <= msg.range_max), np.inf, r)
         self.scan = (t, ang, r)
         self._answer()
 
@@ -121,6 +123,9 @@ class ReactiveApfNode(Node):
         self.pending = None
         q = np.array(planar_pose(msg.pose.pose))
         v, w, f = reactive_command(q, self.goal, ang, r, self.rp)
+        if not (math.isfinite(v) and math.isfinite(w)):  # garbage in a scan must not reach the robot
+            self.reject("command", f"non-finite command from the scan at t = {t:.6g} s: zero sent", t)
+            v, w = 0.0, 0.0
         out = TwistStamped()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = msg.child_frame_id or "base_link"

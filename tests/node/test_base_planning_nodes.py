@@ -216,3 +216,27 @@ def test_motion_planner_ompl_backend_plans_a_collision_free_arm_path(harness) ->
     assert np.allclose(q[0], FIG_S12_3_START, atol=1e-9)
     assert np.allclose(torus_difference(q[-1], FIG_S12_3_GOAL), 0.0, atol=1e-9)
     assert planar_2r_arm(fig_s12_3_obstacles()).path_free(q, DENSE)
+
+
+EVIL = [float("nan"), float("inf"), -float("inf"), 1e308, -1e308, 5e-324, 0.0, -0.0, 1.0, -3.0]
+
+
+def test_reactive_apf_survives_garbage_and_never_sends_a_non_finite_command(harness) -> None:  # type: ignore[no-untyped-def]
+    h = harness(ReactiveApfNode, {"goal": [4.0, 0.0]})
+    pr = h.probe
+    assert wait_for(lambda: pr.odom_pub.get_subscription_count() >= 1 and pr.scan_pub.get_subscription_count() >= 1)
+    rng = np.random.default_rng(20261221)
+    for k in range(40):
+        t = 0.02 * (k + 1)
+        sc = _scan(t, rng.choice(EVIL, size=int(rng.choice([0, 1, 2, 360, 5000]))))
+        sc.angle_min, sc.angle_increment = float(rng.choice(EVIL)), float(rng.choice(EVIL))
+        sc.range_min, sc.range_max = float(rng.choice(EVIL)), float(rng.choice(EVIL))
+        od = _odom(t, (float(rng.choice(EVIL)), float(rng.choice(EVIL)), 0.0))
+        od.pose.pose.orientation.z = float(rng.choice(EVIL))
+        pr.scan_pub.publish(sc)
+        pr.odom_pub.publish(od)
+    t = 0.02 * 41
+    pr.scan_pub.publish(_scan(t, simulate_scan((0.0, 0.0, 0.0), (Circle((1.0, 0.2), 0.3),), ANGLES, 10.0)))
+    pr.odom_pub.publish(_odom(t, (0.0, 0.0, 0.0)))
+    assert wait_for(lambda: any(abs(rosutil.stamp_to_s(c.header.stamp) - t) < 1e-9 for c in pr.cmds)), "no answer"
+    assert all(math.isfinite(c.twist.linear.x) and math.isfinite(c.twist.angular.z) for c in pr.cmds)
