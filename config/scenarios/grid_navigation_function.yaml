@@ -4,7 +4,8 @@ description: >-
   on /map; two motion_planner instances in base mode build the wavefront from the goal cell (7, 7)
   (1-based, centre (3.25, 3.25) m) and descend it from cell (1, 1) (centre (0.25, 0.25) m): /plan with
   2-adjacency (14 moves), /plan_adjacency_1 with 1-adjacency (20 moves). The diffdrive stands at the
-  start cell (no goal for its controller): this is a planning demonstration. Plot:
+  start cell (no goal for its controller): this is a planning demonstration for a point robot (a
+  2-adjacency step passes the corner of an occupied cell; docs/motion_planning.md). Plot:
   python -m rc2_bringup.plots_planning BAG OUT --planner grid.
 robot: diffdrive
 duration: 0.5

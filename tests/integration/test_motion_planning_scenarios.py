@@ -106,7 +106,7 @@ def _clearance(xy: np.ndarray, obstacles) -> np.ndarray:  # type: ignore[no-unty
 BASE_DT = 0.02  # [s] the base scenarios run at 50 Hz
 # The kinematic base integrates each step's command exactly, and the plan's chord inputs between
 # samples 0.02 s apart are the primitive's (v, omega) to 2e-5 relative (chord vs arc of 0.02 rad), so
-# the tracked posture stays on the plan far below this (measured 9e-7 m); the planned margin is 5 cm.
+# the tracked posture stays on the plan far below this (measured 3.5e-6 m); the planned margin is 5 cm.
 RRT_TRACK_TOL = 0.01  # [m]
 
 
