@@ -1,7 +1,9 @@
 """Does a lockstep bag hold every step? Per-topic counts of a run's bag against what it must hold.
 
 A lockstep run of final step K holds states 0..K on the simulator's state topic and, for every state
-the simulator waited on (0..K-1), one answer on the command topic and on each lockstep peer topic.
+the simulator waited on (0..K-1), one answer on the command topic and on each lockstep peer topic; the
+simulator's other per-state streams (a mobile base's ground truth, an F/T reading), when recorded, hold
+states 0..K too.
 Repetitions (a state asked for again, its answer given again) count once: what matters is which steps
 are there. :func:`check_lockstep` says which are missing; ``rc2 launch`` fails a run whose bag misses
 any, and ``rc2 bag info`` prints the same table.
@@ -77,10 +79,12 @@ def count_steps(bag: Bag, topic: str, first: int, last: int, rate_hz: float) -> 
 
 
 def check_lockstep(bag: Bag, state_topic: str, answer_topics: list[str], final_k: int,
-                   rate_hz: float) -> list[TopicCount]:
-    """Counts of the state topic (steps 0..K) and of each answer topic (0..K-1)."""
+                   rate_hz: float, state_streams: list[str] | None = None) -> list[TopicCount]:
+    """Counts of the state topic (steps 0..K), of each answer topic (0..K-1) and of each of the simulator's
+    other per-state streams (0..K: ground truth, sensor readings published with every state)."""
     out = [count_steps(bag, state_topic, 0, final_k, rate_hz)]
     out += [count_steps(bag, t, 0, final_k - 1, rate_hz) for t in answer_topics]
+    out += [count_steps(bag, t, 0, final_k, rate_hz) for t in state_streams or []]
     return out
 
 
@@ -98,5 +102,6 @@ def check_expected(bag: Bag, bag_dir: str | Path) -> list[TopicCount]:
     out: list[TopicCount] = []
     for d in expected_steps(bag_dir):
         out += check_lockstep(bag, str(d["state_topic"]), [str(t) for t in d.get("answer_topics", [])],
-                              int(d["final_k"]), float(d["rate_hz"]))
+                              int(d["final_k"]), float(d["rate_hz"]),
+                              [str(t) for t in d.get("state_streams", [])])
     return out

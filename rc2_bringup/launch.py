@@ -121,6 +121,18 @@ class SimPlan:
     rate_hz: float
     final_k: int
     lockstep: bool
+    state_streams: list[str] = field(default_factory=list)  # published with every state (0..K), like it
+
+
+def _state_streams(params: dict[str, Any], mobile: bool) -> list[str]:
+    """The simulator's topics that carry one message with every state: ground truth of a mobile base, the
+    F/T sensor's reading (relative names; docs/mobile.md, docs/interaction.md)."""
+    out = ["ground_truth/odom"] if mobile else []
+    ft = params.get("ft_sensor")
+    link = ft.get("link") if isinstance(ft, dict) else params.get("ft_sensor.link")
+    if link:
+        out.append("ft_sensor/wrench")
+    return out
 
 
 # --- ROS_DOMAIN_ID pool ---------------------------------------------------------------------------
@@ -337,14 +349,15 @@ class Launcher:
                 params.setdefault("clock_topic", "clock")
             params["max_time_s"] = final_time_s(float(params["max_time_s"]), rate)
             clock = str(params.get("clock_topic", "/clock"))
+            mobile = _is_mobile(str(params.get("robot", self.sc.robot)))
             self.sims.append(SimPlan(
                 name=spec.fq_name, state_topic=state_topic,
-                command_topic=resolve_topic("cmd_vel" if _is_mobile(str(params.get("robot", self.sc.robot)))
-                                            else "joint_commands", ns, spec.remaps),
+                command_topic=resolve_topic("cmd_vel" if mobile else "joint_commands", ns, spec.remaps),
                 peer_topics=[resolve_topic(t, ns, spec.remaps) for t in params.get("lockstep_peers", [])],
                 clock_topic=clock if clock.startswith("/") else resolve_topic(clock, ns, {}),
                 rate_hz=rate, final_k=final_step(float(params["max_time_s"]), rate),
-                lockstep=bool(params.get("lockstep", True))))
+                lockstep=bool(params.get("lockstep", True)),
+                state_streams=[resolve_topic(t, ns, spec.remaps) for t in _state_streams(params, mobile)]))
         if self.sims:
             self.t_end = max(sp.final_k / sp.rate_hz for sp in self.sims)
         if records:
@@ -711,7 +724,8 @@ class Launcher:
                             k = max(0, len(bag.joint_states(sp.state_topic).t) - 1)
                         except BagError:
                             k = 0
-                    for c in check_lockstep(bag, sp.state_topic, answers, k, sp.rate_hz):
+                    streams = [t for t in sp.state_streams if self.sc.records_topic(t)]
+                    for c in check_lockstep(bag, sp.state_topic, answers, k, sp.rate_hz, streams):
                         self.counts.append(c)
                         parts.append(c.line())
                         if completed and not c.complete:
@@ -737,7 +751,8 @@ class Launcher:
             # what the bag must hold, for `rc2 bag info` (rc2_bringup.bagcheck.expected_steps)
             expected = [{"state_topic": sp.state_topic, "rate_hz": sp.rate_hz, "final_k": sp.final_k,
                          "answer_topics": [t for t in (sp.command_topic, *sp.peer_topics)
-                                           if self.sc.records_topic(t)]}
+                                           if self.sc.records_topic(t)],
+                         "state_streams": [t for t in sp.state_streams if self.sc.records_topic(t)]}
                         for sp in self.sims if sp.lockstep and self.sc.records_topic(sp.state_topic)]
             (dest / "expected_steps.yaml").write_text(yaml.safe_dump(expected, sort_keys=False))
         except OSError as exc:

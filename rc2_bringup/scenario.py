@@ -133,7 +133,11 @@ class Scenario:
         raise KeyError(name)
 
     def records_topic(self, topic: str) -> bool:
-        return self.record is not None and (not self.record or topic in self.record)
+        """Whether the run's bag records ``topic`` (an absolute name). A relative name in ``record`` is
+        the recorder's, which runs in the root namespace: ``ft_sensor/wrench`` is ``/ft_sensor/wrench``."""
+        if self.record is None:
+            return False
+        return not self.record or "/" + topic.lstrip("/") in {"/" + t.lstrip("/") for t in self.record}
 
     def effective_wall_timeout_s(self) -> float:
         """Wall-clock limit of the run [s]: explicit, or generous for a 250 steps/s worst case."""

@@ -154,8 +154,10 @@ class MobileBaseHost:
         self.t_ns = 0
         self.n_states = 0
         self.state_pub = node.create_publisher(JointState, "joint_states", rosutil.STATE_QOS)
-        self.truth_pub = node.create_publisher(OdometryMsg, "ground_truth/odom", rosutil.STATE_QOS)
-        self.scan_pub = node.create_publisher(LaserScan, "scan", 10) if self.scanner else None
+        # transient-local: a recorder that discovers them a little after the first step still gets it
+        self.truth_pub = node.create_publisher(OdometryMsg, "ground_truth/odom", rosutil.RECORDED_STREAM_QOS)
+        self.scan_pub = (node.create_publisher(LaserScan, "scan", rosutil.RECORDED_STREAM_QOS)
+                         if self.scanner else None)
         if self.p.twist_stamped:
             node.create_subscription(TwistStamped, "cmd_vel", self.on_cmd_vel, rosutil.STATE_QOS)
         else:

@@ -234,15 +234,19 @@ class SimNode(Node):
 
         self.state_pub = self.create_publisher(JointState, "joint_states", rosutil.STATE_QOS)
         self.clock_pub = self.create_publisher(Clock, self.p.clock_topic, rosutil.CLOCK_QOS)
-        self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench", rosutil.STATE_QOS)
+        # Per-step streams are transient-local (RECORDED_STREAM_QOS): a recorder that discovers them a little
+        # after the first step still gets that step (the simulator waits only for its named participants).
+        self.wrench_pub = self.create_publisher(WrenchStamped, "ground_truth/external_wrench",
+                                                rosutil.RECORDED_STREAM_QOS)
         # contact and force sensing (docs/interaction.md): with every state, stamped like it
-        self.ft_pub = (self.create_publisher(WrenchStamped, "ft_sensor/wrench", rosutil.STATE_QOS)
+        self.ft_pub = (self.create_publisher(WrenchStamped, "ft_sensor/wrench", rosutil.RECORDED_STREAM_QOS)
                        if self.ftp.link else None)
         self.contact_pub = self.contact_point_pub = None
         if self.ctp.surfaces:
-            self.contact_pub = self.create_publisher(WrenchStamped, "ground_truth/contact", rosutil.STATE_QOS)
+            self.contact_pub = self.create_publisher(WrenchStamped, "ground_truth/contact",
+                                                     rosutil.RECORDED_STREAM_QOS)
             self.contact_point_pub = self.create_publisher(PointStamped, "ground_truth/contact_point",
-                                                           rosutil.STATE_QOS)
+                                                           rosutil.RECORDED_STREAM_QOS)
         # In lockstep the stepping loop takes /joint_commands itself (its own wait set, no executor
         # hop and no thread hand-over per step); free-running, the executor thread delivers them.
         self._direct = self.p.lockstep

@@ -24,6 +24,8 @@ STEADY_S = 1.5  # force loop: omega_n = 10 rad/s, zeta = 0.8 -> settled well bef
 def test_hybrid_force_velocity_holds_50_newtons_while_sliding(run_scenario, tmp_path) -> None:
     res = run_scenario("planar_2r_hybrid_force_velocity")
     assert res.returncode == 0, res.stdout
+    # the F/T reading comes with every state, from state 0, and the launcher counts it (2.5 s at 1 kHz)
+    assert "/ft_sensor/wrench 2501/2501 steps" in res.stdout, res.stdout
     contact = [m for _t, m in res.bag.messages("/ground_truth/contact")]
     t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in contact])
     f = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z] for m in contact])

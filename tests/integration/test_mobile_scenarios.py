@@ -35,6 +35,8 @@ def test_diffdrive_posture_regulation_reaches_the_origin(run_scenario, tmp_path:
     assert res.returncode == 0, res.stdout
     t, truth = _poses(res.bag, "/ground_truth/odom")
     assert len(t) == 1201 and t[-1] == pytest.approx(12.0)
+    # the launcher counts the base's ground truth like the states: one with every state, from state 0
+    assert "/ground_truth/odom 1201/1201 steps" in res.stdout, res.stdout
     assert np.hypot(*truth[-1, :2]) < GOAL_POS_TOL
     assert abs(math.remainder(truth[-1, 2], 2 * math.pi)) < GOAL_ANGLE_TOL
     _t, odom = _poses(res.bag, "/odom")
