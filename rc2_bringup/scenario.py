@@ -558,7 +558,8 @@ def coerce_parameters(spec: NodeSpec, path: str, defaults: Mapping[str, Any] | N
 
 def launch_parameters(scenario: Scenario, spec: NodeSpec, n_recorded_subscribers: int) -> dict[str, Any]:
     """The parameters handed to a node: its own, plus ``robot`` and (sim) ``expected_subscribers``,
-    ``max_time_s`` = duration and ``at_max_time: idle``."""
+    ``max_time_s`` = duration and ``at_max_time: idle``; a controller gets its simulator's rate
+    (``control_rate_hz``) and start (``gains_q0``) unless it sets them."""
     params = dict(spec.parameters)
     params.setdefault("robot", scenario.robot)
     if spec.module == "sim" and "expected_subscribers" not in params:
@@ -568,6 +569,15 @@ def launch_parameters(scenario: Scenario, spec: NodeSpec, n_recorded_subscribers
         # the launcher hears /clock late; the launcher then ends the run
         params["max_time_s"] = float(scenario.duration)
         params.setdefault("at_max_time", "idle")
+    if spec.module == "controller":
+        # the gains are derived for (and checked at) the simulator's rate and start in the same namespace
+        ns = spec.namespace.strip("/")
+        sim = next((n for n in scenario.nodes if n.module == "sim" and n.namespace.strip("/") == ns), None)
+        if sim is not None:
+            params.setdefault("control_rate_hz", float(sim.parameters.get("rate_hz", 1000.0)))
+            start = sim.parameters.get("initial_position")
+            if start:
+                params.setdefault("gains_q0", [float(v) for v in start])
     return params
 
 

@@ -298,3 +298,53 @@ def startup_gains(law_name: str, model: RobotModel, q0: Sequence[float] | Array,
     origin = (f"derived from the believed inertia at q0 (ω = {default_bandwidth(dt, omega):.4g} rad/s, ζ = {zeta:g})"
               if given is None else "given")
     return gains, f"gains of '{law_name}' {origin}; {check.message}"
+
+
+#: How a controller fills the gains a scenario does not give: ``derived`` (:func:`derive_gains`) or
+#: ``uniform`` (the law's dataclass defaults, e.g. Kp = 100, Kd = 20 on every joint).
+DEFAULT_GAIN_MODES = ("derived", "uniform")
+
+
+def resolve_gains(law_name: str, model: RobotModel, declared: Any, given: Sequence[str], q0: Sequence[float] | Array,
+                  dt: float, mode: str = "derived", omega: float | None = None,
+                  zeta: float = DEFAULT_ZETA) -> tuple[Any, str]:
+    """The gains a controller runs with: the fields the user gave, the others derived (or uniform), checked.
+
+    Args:
+        law_name: registry name of the law.
+        model: the believed model.
+        declared: the law's gains dataclass as declared (user values + dataclass defaults).
+        given: names of the fields the user set (the others are filled by ``mode``).
+        q0: configuration of the derivation and of the linearisation (n,).
+        dt: the controller's sampling period [s].
+        mode: ``derived`` (Kp_i = ω² M̂_ii(q₀), Kd_i = 2ζω M̂_ii(q₀), ... see :func:`derive_gains`) or
+            ``uniform`` (keep the dataclass defaults).
+        omega, zeta: bandwidth [rad/s] and damping ratio of derived gains.
+
+    Returns:
+        (gains, a one-line message: which fields are derived, and the stability verdict).
+
+    Raises:
+        ValueError: unknown mode, or the resulting gains are decidably unstable at ``dt``.
+    """
+    if mode not in DEFAULT_GAIN_MODES:
+        raise ValueError(f"default gains mode {mode!r} is not one of {list(DEFAULT_GAIN_MODES)}")
+    names = [f.name for f in dataclasses.fields(declared)]
+    given_set = {g for g in given if g in names}
+    if mode == "derived":
+        derived = derive_gains(law_name, model, q0, dt, omega, zeta)
+        filled = [f for f in ("kp", "kd", "ki", "kd_null") if f in names and f not in given_set
+                  and getattr(derived, f) != getattr(declared, f)]
+        gains = dataclasses.replace(derived, **{f: getattr(declared, f) for f in names if f not in filled})
+    else:
+        filled = []
+        gains = declared
+    check = refuse_unstable_gains(law_name, model, gains, q0, dt)
+    if filled:
+        origin = (f"{', '.join(filled)} derived from the believed inertia at q0 (ω = "
+                  f"{default_bandwidth(dt, omega):.4g} rad/s, ζ = {zeta:g}): "
+                  + ", ".join(f"{f}={tuple(round(float(v), 4) for v in np.atleast_1d(getattr(gains, f)))}"
+                              for f in filled))
+    else:
+        origin = "as given" if given_set else f"{mode} defaults"
+    return gains, f"gains of '{law_name}' {origin}; {check.message}"

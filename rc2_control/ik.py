@@ -13,7 +13,8 @@ adaptive damping (Levenberg-Marquardt):
     q ← Π_[q_min, q_max](q + Δq)         (accepted when E decreases: μ ← μ/2, else μ ← 4 μ)
 
 with random restarts drawn uniformly inside the limits from a seeded generator when a start
-stalls (so runs are reproducible).
+stalls (so runs are reproducible); each start is the best of a few draws by pose error
+(:meth:`LevenbergMarquardtIK.initial_guess`).
 
 :func:`clik_pose_step` is one step of the 6-D closed-loop inverse kinematics of 003 §3.7 with the
 orientation error of :mod:`rc2_control.orientation`:
@@ -32,7 +33,7 @@ References:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -122,7 +123,8 @@ class LevenbergMarquardtIK:
 
     def __init__(self, model: PoseModel, frame: str | None = None, *, tol: float = POSE_TOL,
                  max_iter: int = 15, max_restarts: int = 100, weights: Sequence[float] | None = None,
-                 seed: int = 0, margin: float = 1e-6, lambda0: float = 1e-6, mu0: float = 0.3) -> None:
+                 seed: int = 0, margin: float = 1e-6, lambda0: float = 1e-6, mu0: float = 0.3,
+                 candidates: int = 8) -> None:
         self.model = model
         self.frame = frame
         self.tol = float(tol)
@@ -139,12 +141,36 @@ class LevenbergMarquardtIK:
         self._draw_hi = np.where(np.isfinite(hi), self.hi, math.pi)
         self.lambda0 = float(lambda0)
         self.mu0 = float(mu0)
+        if int(candidates) < 1:
+            raise ValueError(f"candidates must be >= 1, got {candidates}")
+        self.candidates = int(candidates)
         self.rng = np.random.default_rng(seed)
         self._eye = np.eye(int(model.nv))
+        self._fast = self._pinocchio_run()
 
     def random_configuration(self) -> Array:
         """A configuration drawn uniformly inside the (restart) box."""
         return np.asarray(self.rng.uniform(self._draw_lo, self._draw_hi), dtype=float)
+
+    def initial_guess(self, T_d: Array) -> Array:
+        """The start of a solve or restart: of ``candidates`` uniform draws, the one whose pose is nearest T_d.
+
+        Nearest by |Δp|² + (0.1 m)² ϑ² (the forward kinematics only, no Jacobian): on iiwa7, 8 draws
+        halve the LM iterations of a solve (median 21.5 -> 9 on 200 random poses) for the cost of ~8 FK.
+        """
+        if self.candidates == 1:
+            return self.random_configuration()
+        cands = self.rng.uniform(self._draw_lo, self._draw_hi, size=(self.candidates, self._draw_lo.size))
+        p_d, R_d = T_d[:3, 3], T_d[:3, :3]
+        best, best_cost = 0, math.inf
+        for i in range(self.candidates):
+            T = self.model.fk(cands[i], self.frame)
+            dp = p_d - T[:3, 3]
+            c = 0.5 * (float(np.trace(R_d @ T[:3, :3].T)) - 1.0)
+            cost = float(dp @ dp) + 0.01 * math.acos(max(-1.0, min(1.0, c))) ** 2
+            if cost < best_cost:
+                best, best_cost = i, cost
+        return np.asarray(cands[best], dtype=float)
 
     def _fk_jacobian(self, q: Array) -> tuple[Array, Array]:
         both = getattr(self.model, "fk_jacobian", None)  # one kinematics pass when the model offers it
@@ -153,8 +179,78 @@ class LevenbergMarquardtIK:
             return np.asarray(T, dtype=float), np.asarray(J, dtype=float)
         return self.model.fk(q, self.frame), self.model.jacobian(q, self.frame)
 
+    def _pinocchio_run(self) -> Callable[[Array, Array], tuple[Array, float, int]] | None:
+        """The LM start over Pinocchio directly (a RobotModel without coordinate mapping), else None.
+
+        Per iteration: one ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED; it places the frame too),
+        the rotation error by ``pin.log3`` (C++), and the step by the push-through identity
+        Δq = (JᵀJ + λI)⁻¹ Jᵀe = Jᵀ (J Jᵀ + λI)⁻¹ e: a 6 x 6
+        symmetric positive definite solve (Cholesky) instead of an n x n one. Same iterates as
+        :meth:`_run_generic` to round-off. Unit weights only (else the generic loop runs).
+        """
+        import pinocchio as pin
+
+        pm = getattr(self.model, "_model", None)
+        data = getattr(self.model, "_data", None)
+        frame_id = getattr(self.model, "frame_id", None)
+        if (pm is None or data is None or frame_id is None or pm.nq != pm.nv or pm.nv != self.model.nv
+                or not np.all(self.W == 1.0)):  # (weighted errors: the generic loop)
+            return None
+        fid = frame_id(self.frame)
+        lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        cfj, log3, oMf = pin.computeFrameJacobian, pin.log3, data.oMf
+        lo, hi, tol, lambda0, max_iter = self.lo, self.hi, self.tol, self.lambda0, self.max_iter
+        eye6 = np.eye(6)
+        cholesky, solve = np.linalg.cholesky, np.linalg.solve
+        sqrt = math.sqrt
+
+        def pose_err(R_d: Array, p_d: Array, q: Array) -> tuple[Array, Array, float]:
+            J = cfj(pm, data, q, fid, lwa)
+            M = oMf[fid]
+            e = np.empty(6)
+            e[:3] = p_d - M.translation
+            e[3:] = log3(R_d @ M.rotation.T)
+            return J, e, float(e @ e)
+
+        def run(T_d: Array, q: Array) -> tuple[Array, float, int]:
+            R_d, p_d = T_d[:3, :3], T_d[:3, 3]
+            J, e, ee = pose_err(R_d, p_d, q)
+            E = 0.5 * ee
+            mu = self.mu0
+            stall = 0
+            for it in range(1, max_iter + 1):
+                if sqrt(ee) < tol:
+                    return q, sqrt(ee), it - 1
+                lam = mu * (E + lambda0)
+                A = J @ J.T
+                A += lam * eye6
+                L = cholesky(A)
+                dq = J.T @ solve(L.T, solve(L, e))
+                q_new = q + dq
+                np.clip(q_new, lo, hi, out=q_new)
+                J_new, e_new, ee_new = pose_err(R_d, p_d, q_new)
+                E_new = 0.5 * ee_new
+                if E_new < E:
+                    stall = stall + 1 if E - E_new < 1e-6 * E and E > 1e-12 else 0
+                    q, e, E, ee, J = q_new, e_new, E_new, ee_new, J_new
+                    mu = max(mu * 0.5, 1e-9)
+                else:
+                    mu *= 4.0
+                    stall += 1
+                if stall > 12 or mu > 1e8:
+                    break
+            return q, sqrt(ee), it
+
+        return run
+
     def _run(self, T_d: Array, q: Array) -> tuple[Array, float, int]:
         """One LM start from q (already inside the box): (q, |e|, iterations)."""
+        if self._fast is not None:
+            return self._fast(T_d, q)
+        return self._run_generic(T_d, q)
+
+    def _run_generic(self, T_d: Array, q: Array) -> tuple[Array, float, int]:
+        """One LM start from q over ``fk``/``jacobian`` (any :class:`PoseModel`)."""
         W = self.W
         T, J = self._fk_jacobian(q)
         e = ik_error(T_d, T)
@@ -191,11 +287,11 @@ class LevenbergMarquardtIK:
         Td = np.asarray(T_d, dtype=float)
         if Td.shape != (4, 4) or not np.all(np.isfinite(Td)):
             raise ValueError("T_d must be a finite 4x4 homogeneous transform")
-        q = self.random_configuration() if q0 is None else np.clip(np.asarray(q0, dtype=float), self.lo, self.hi)
+        q = self.initial_guess(Td) if q0 is None else np.clip(np.asarray(q0, dtype=float), self.lo, self.hi)
         best_q, best_err, total = q, math.inf, 0
         for k in range(self.max_restarts + 1):
             if k > 0:
-                q = self.random_configuration()
+                q = self.initial_guess(Td)
             q, err, its = self._run(Td, q)
             total += its
             if err < best_err:

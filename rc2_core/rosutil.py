@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import rclpy
@@ -103,9 +103,9 @@ class ParameterError(ValueError):
     """A node parameter is invalid; the message names the node, the parameter and the reason."""
 
 
-def _descriptor(f: dataclasses.Field[Any], dynamic_group: bool = False) -> ParameterDescriptor:
+def _descriptor(f: dataclasses.Field[Any], dynamic_group: bool = False, note: str = "") -> ParameterDescriptor:
     dynamic = dynamic_group or bool(f.metadata.get("dynamic", False))
-    d = ParameterDescriptor(description=str(f.metadata.get("description", ""))
+    d = ParameterDescriptor(description=str(f.metadata.get("description", "")) + note
                             + (" (changeable at run time)" if dynamic else " (read-only)"),
                             read_only=not dynamic)
     low, high = f.metadata.get("low"), f.metadata.get("high")
@@ -153,8 +153,12 @@ def _coerce_float_overrides(node: Node, cls: type[Any], prefix: str) -> None:
             overrides[name] = Parameter(name, value=[float(v) for v in value])
 
 
-def declare_params(node: Node, cls: type[Any], prefix: str = "", dynamic: bool = False) -> Any:
+def declare_params(node: Node, cls: type[Any], prefix: str = "", dynamic: bool = False,
+                   notes: Mapping[str, str] | None = None) -> Any:
     """Declare every field of the frozen dataclass ``cls`` as a ROS parameter and build it.
+
+    ``notes`` (field name -> text) are appended to those fields' descriptions (e.g. how a node fills
+    a value the user does not give).
 
     Fields are read-only unless their :func:`param` says ``dynamic``, or ``dynamic`` makes the whole
     group changeable at run time (the node then applies changes through :func:`watch_params`).
@@ -170,7 +174,8 @@ def declare_params(node: Node, cls: type[Any], prefix: str = "", dynamic: bool =
             raise TypeError(f"parameter field '{f.name}' of {cls.__name__} needs a default")
         default = f.default
         try:
-            node.declare_parameter(name, _ros_default(default, f.type), _descriptor(f, dynamic))
+            node.declare_parameter(name, _ros_default(default, f.type),
+                                   _descriptor(f, dynamic, (notes or {}).get(f.name, "")))
             try:
                 value = node.get_parameter(name).value
             except ParameterUninitializedException:  # empty-list default and no override

@@ -29,6 +29,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
+from rc2_control import gains as gainlib
+from rc2_control import orientation as ori
 from rc2_control.believed import BelievedModelParams, believed_model
 from rc2_control.laws import LAWS, Law, Reference, clamp, make_law
 from rc2_control.trajectory import (
@@ -65,6 +67,20 @@ class ControllerParams:
     hold_kd: tuple[float, ...] = param((20.0,), "Kd of the hold/abort PD + gravity law [N m s/rad]", low=0.0)
     reflex_gain: float = param(1.0, "reflex reaction: gain on the residual, tau = g + k_r r - Kd qd", low=0.0)
     publish_reference: bool = param(True, "publish controller/reference every step")
+    default_gains: str = param("derived", "gains.* the scenario does not give: 'derived' from the believed model "
+                               "(Kp_i = ω² M̂_ii(q0), Kd_i = 2ζω M̂_ii(q0) in torque units; ω², 2ζω in "
+                               "acceleration units; Kp_x = ω² Λ̂_ii(q0) Cartesian; K = ω kinematic; "
+                               "rc2_control.gains.derive_gains) or 'uniform' (the law's dataclass defaults)",
+                               choices=gainlib.DEFAULT_GAIN_MODES)
+    gains_bandwidth: float = param(gainlib.DEFAULT_BANDWIDTH, "closed-loop bandwidth ω of derived gains [rad/s], "
+                                   "capped at 0.1 × control_rate_hz", low=1e-6)
+    gains_damping: float = param(gainlib.DEFAULT_ZETA, "damping ratio ζ of derived gains", low=1e-6)
+    control_rate_hz: float = param(1000.0, "sampling rate the gains are derived for and checked at [Hz] (the "
+                                   "launcher sets the simulator's rate_hz); gains whose sampled loop, linearised "
+                                   "at q0 for the believed inertia, diverges at this rate are refused", low=1e-3)
+    gains_q0: tuple[float, ...] = param((), "configuration where derived gains are evaluated and the stability "
+                                        "check linearises [rad] (() = the first measured state; the launcher "
+                                        "sets the simulator's initial_position)")
 
 
 ModelParams = BelievedModelParams  # the model the controller believes (``model.*``)
@@ -76,6 +92,8 @@ class SetpointParams:
 
     position: tuple[float, ...] = param((), "joint set-point [rad] (() = first measured position)")
     pose: tuple[float, ...] = param((), "end-effector position set-point xyz in world [m] (() = first measured)")
+    orientation: tuple[float, ...] = param((), "end-effector orientation set-point, quaternion x, y, z, w in world "
+                                           "(6-D laws pose_*; () = hold the first measured orientation)")
 
 
 @dataclass(frozen=True)
@@ -109,10 +127,19 @@ class ControllerNode(Node):
             raise rosutil.ParameterError(
                 f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
         law_cls = LAWS[self.p.law]
-        self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.", dynamic=True)
+        # which gains the scenario gives: the others are filled by default_gains (derived from the model)
+        self.gains_given = sorted(k[len("gains."):] for k in self._parameter_overrides if k.startswith("gains."))
+        note = (" (not given: default_gains = derived fills it from the believed inertia at the first state, "
+                "rc2_control.gains.derive_gains)")
+        self.gains = rosutil.declare_params(self, law_cls.Gains, "gains.", dynamic=True,
+                                            notes={k: note for k in ("kp", "kd", "ki", "kd_null")})
+        self.dt = 1.0 / self.p.control_rate_hz
+        self._gains_resolved = False
         try:
             spec = load_robot_spec(self.p.robot) if not self.p.robot.endswith(".urdf") else None
             self.model = believed_model(self.p.robot, self.mp)
+            if self.p.gains_q0:
+                self.gains = self._resolve_gains(np.asarray(self.p.gains_q0, dtype=float))
             self.law: Law = make_law(self.p.law, self.model, self.gains)
             self.n = self.model.nv
             fv = self.mp.viscous_friction or (spec.viscous_friction if spec else ())
@@ -134,6 +161,7 @@ class ControllerNode(Node):
                 raise ValueError(f"setpoint.position: expected {self.n} values, got {len(self.sp.position)}")
             if self.sp.pose and len(self.sp.pose) != 3:
                 raise ValueError(f"setpoint.pose: expected 3 values (x, y, z), got {len(self.sp.pose)}")
+            self.sp_rot = setpoint_rotation(self.sp.orientation)
             self.circle_center: np.ndarray | None = None
             if self.cp.radius > 0:
                 if len(self.cp.center) != 3:
@@ -162,6 +190,7 @@ class ControllerNode(Node):
         self._got_reference = False  # a set-point or pose set-point has arrived (a trajectory is self.traj)
         self._answered_ns = -1  # stamp of the last state answered: a repeated state gets the same answer again
         self.cart_traj: Trajectory | None = None
+        self.cart_rot: OrientationTrajectory | None = None
         self.collision = False
         self.residual = np.zeros(self.n)
         self.index: list[int] | None = None
@@ -213,10 +242,38 @@ class ControllerNode(Node):
         self.log.info(
             f"controller: robot {self.model.name}, law {self.p.law} ({self.mode}), reaction {self.p.reaction}")
 
+    # ------------------------------------------------------------------ gains
+    def _resolve_gains(self, q0: np.ndarray) -> Any:
+        """Gains at q0: given fields kept, the others derived (default_gains), refused if unstable at dt."""
+        if q0.shape != (self.model.nv,):
+            raise ValueError(f"gains_q0: expected {self.model.nv} values, got {q0.size}")
+        gains, message = gainlib.resolve_gains(
+            self.p.law, self.model, self.gains, self.gains_given, q0, self.dt, self.p.default_gains,
+            self.p.gains_bandwidth, self.p.gains_damping)
+        self._gains_resolved = True
+        self.get_logger().info(message)  # type: ignore[no-untyped-call]
+        return gains
+
+    def _resolve_gains_at_first_state(self) -> None:
+        """Without gains_q0 the gains are derived (and checked) at the first measured state."""
+        try:
+            gains = self._resolve_gains(self.q.copy())
+        except ValueError as exc:
+            self.diag.set("error", f"gains refused: {exc}")
+            raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
+        if gains != self.gains:
+            law = make_law(self.p.law, self.model, gains)
+            law.set_friction(self.law_friction)
+            self.law = self.active_law = law
+            self.gains = gains
+            self.diag.update(law=self.p.law)
+
     # ------------------------------------------------------------------ run-time parameter changes
     def _apply_gains(self, gains: Any) -> None:
         """New gains: the law is rebuilt with them (ValueError refuses them; the running law is kept)."""
         law = make_law(self.p.law, self.model, gains)
+        gainlib.refuse_unstable_gains(self.p.law, self.model, gains, self.q if self.initialised else
+                                      np.asarray(self.p.gains_q0 or np.zeros(self.n), dtype=float), self.dt)
         law.set_friction(self.law_friction)
         was_active = self.active_law is self.law
         self.law, self.gains = law, gains
@@ -229,13 +286,22 @@ class ControllerNode(Node):
             raise ValueError(f"position: expected {self.n} values, got {len(sp.position)}")
         if sp.pose and len(sp.pose) != 3:
             raise ValueError(f"pose: expected 3 values (x, y, z), got {len(sp.pose)}")
+        rot = setpoint_rotation(sp.orientation)
+        changed_rot = sp.orientation != self.sp.orientation
         self.sp = sp
+        self.sp_rot = rot
+        if changed_rot and rot is not None and self.ref.x is not None and self.p.law.startswith("pose_"):
+            self.cart_traj = None
+            self.cart_rot = None
+            self._set_rotation(rot)
+            self._got_reference = True
         if sp.position:
             self.traj = None
             self.ref.set_joint(np.asarray(sp.position, dtype=float))
             self._got_reference = True
         if sp.pose and self.ref.x is not None:
             self.cart_traj = None
+            self.cart_rot = None
             self.ref.x[:] = sp.pose
             self._got_reference = True
         self._answer_unanswered()
@@ -277,12 +343,22 @@ class ControllerNode(Node):
             return False
         return True
 
+    def _set_rotation(self, rot: np.ndarray | None) -> None:
+        """Desired orientation of the 6-D laws (None = hold the first orientation), at rest."""
+        self.ref.rot = None if rot is None else rot.copy()
+        self.ref.w = np.zeros(3)
+        self.ref.wd = np.zeros(3)
+
     def _initialise(self, t: float) -> None:
+        if not self._gains_resolved:
+            self._resolve_gains_at_first_state()
         if not self._got_reference:  # a set-point that came before the first state is kept
             q0 = np.asarray(self.sp.position, dtype=float) if self.sp.position else self.q.copy()
             self.ref.set_joint(q0)
             if self.ref.x is not None:
                 self.ref.x[:] = self.sp.pose if self.sp.pose else self.model.fk(self.q)[:3, 3]
+                if self.sp_rot is not None:
+                    self._set_rotation(self.sp_rot)
         self.initialised = True
         self.state = "running"
         self.diag.set("ok", "running", t)
@@ -298,13 +374,17 @@ class ControllerNode(Node):
     def _hold_here(self, t: float, why: str, state: str = "aborted") -> None:
         self.traj = None
         self.cart_traj = None
+        self.cart_rot = None
         self.circle_center = None
         self.ref.set_joint(self.q)
         self.ref.tau_ff = None
         if self.ref.x is not None:
-            self.ref.x[:] = self.model.fk(self.q)[:3, 3]
+            T = self.model.fk(self.q)
+            self.ref.x[:] = T[:3, 3]
             self.ref.xd.fill(0.0)
             self.ref.xdd.fill(0.0)
+            if self.ref.rot is not None:
+                self._set_rotation(T[:3, :3])
         if self.mode == "velocity":
             self.active_law = self.law
             self.state = state
@@ -417,6 +497,8 @@ class ControllerNode(Node):
                     return
         if self.state == "running" and self.cart_traj is not None and ref.x is not None:
             self.cart_traj.sample(t, ref.x, ref.xd, ref.xdd)
+            if self.cart_rot is not None:
+                ref.rot, ref.w, ref.wd = self.cart_rot.sample(t)
         elif self.state == "running" and self.circle_center is not None and ref.x is not None:
             cp = self.cp
             circle_reference(max(t - cp.start_s, 0.0), self.circle_center, cp.radius, cp.period_s, cp.axes,
@@ -435,9 +517,12 @@ class ControllerNode(Node):
             else:
                 if self.ref.x is None:
                     raise TrajectoryError(f"law {self.p.law} is not Cartesian; /cartesian_trajectory ignored")
-                x0 = self.model.fk(self.q)[:3, 3]
-                xd0 = (self.model.jacobian(self.q)[:3] @ self.qd)
-                self.cart_traj = cartesian_trajectory_from_msg(msg, t, x0, xd0)
+                T0 = self.model.fk(self.q)
+                J0 = self.model.jacobian(self.q)
+                self.cart_traj = cartesian_trajectory_from_msg(msg, t, T0[:3, 3], J0[:3] @ self.qd)
+                # orientation: followed by the 6-D laws (pose_*) when the points carry one
+                self.cart_rot = (orientation_trajectory_from_msg(msg, t, T0[:3, :3], J0[3:] @ self.qd)
+                                 if self.p.law.startswith("pose_") else None)
                 self.circle_center = None
         except TrajectoryError as exc:
             self.reject("trajectory", f"{kind} trajectory rejected: {exc}", t)
@@ -487,11 +572,21 @@ class ControllerNode(Node):
             self.reject("pose_setpoint", "controller/pose_setpoint rejected: "
                         + ("non-finite position" if self.ref.x is not None else f"law {self.p.law} is not Cartesian"))
             return
+        o = msg.pose.orientation
+        quat = np.array([o.x, o.y, o.z, o.w])
+        norm = float(np.linalg.norm(quat)) if np.isfinite(quat).all() else math.nan
+        if not (norm > 1e-6):
+            self.reject("pose_setpoint", f"controller/pose_setpoint rejected: orientation {quat.tolist()} is not a "
+                        "quaternion (non-finite or zero norm)")
+            return
         self.cart_traj = None
+        self.cart_rot = None
         self.circle_center = None
         self.ref.x[:] = x
         self.ref.xd.fill(0.0)
         self.ref.xdd.fill(0.0)
+        if self.p.law.startswith("pose_"):
+            self._set_rotation(ori.matrix_from_quaternion(quat / norm))
         self._got_reference = True
         self._answer_unanswered()
 
@@ -595,6 +690,85 @@ def cartesian_trajectory_from_msg(msg: MultiDOFJointTrajectory, t_now: float, x_
     return Trajectory(times, pos, vel or None, acc or None, start_time=start, start_state=(x_now, xd_now))
 
 
+def setpoint_rotation(quat: tuple[float, ...]) -> np.ndarray | None:
+    """``setpoint.orientation`` (x, y, z, w) -> rotation matrix (None for ()).
+
+    Raises:
+        ValueError: not 4 values, non-finite, or zero norm.
+    """
+    if not quat:
+        return None
+    q = np.asarray(quat, dtype=float)
+    if q.shape != (4,) or not np.isfinite(q).all() or float(np.linalg.norm(q)) < 1e-6:
+        raise ValueError(f"setpoint.orientation: expected a quaternion (x, y, z, w) of nonzero norm, got {list(quat)}")
+    return ori.matrix_from_quaternion(q)
+
+
+class OrientationTrajectory:
+    """Orientation samples of a MultiDOFJointTrajectory, interpolated by SLERP (ω, ω̇ linearly).
+
+    ``sample(t)`` -> (R_d, ω_d, ω̇_d) in world. Before the first point: the first point's orientation if
+    it is at time 0, else SLERP from the orientation at the start (``R_now``, ``w_now``); after the
+    last: the last orientation at rest.
+    """
+
+    def __init__(self, times: list[float], quats: np.ndarray, w: np.ndarray, wd: np.ndarray, start: float) -> None:
+        self.times = np.asarray(times, dtype=float)
+        self.quats, self.w, self.wd, self.start = quats, w, wd, start
+        for i in range(1, len(self.quats)):  # one hemisphere: every step the shorter arc
+            if float(self.quats[i] @ self.quats[i - 1]) < 0.0:
+                self.quats[i] = -self.quats[i]
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = t - self.start
+        times = self.times
+        if tau >= times[-1]:
+            return ori.matrix_from_quaternion(self.quats[-1]), np.zeros(3), np.zeros(3)
+        if tau <= times[0]:
+            return ori.matrix_from_quaternion(self.quats[0]), self.w[0].copy(), self.wd[0].copy()
+        i = int(np.searchsorted(times, tau, side="right")) - 1
+        s = (tau - times[i]) / (times[i + 1] - times[i])
+        quat = ori.slerp(self.quats[i], self.quats[i + 1], s)
+        w = (1 - s) * self.w[i] + s * self.w[i + 1]
+        wd = (1 - s) * self.wd[i] + s * self.wd[i + 1]
+        return ori.matrix_from_quaternion(quat), w, wd
+
+
+def orientation_trajectory_from_msg(msg: MultiDOFJointTrajectory, t_now: float, R_now: np.ndarray,
+                                    w_now: np.ndarray) -> OrientationTrajectory:
+    """The orientation part of a MultiDOFJointTrajectory (rotation, angular velocity and acceleration).
+
+    A first point after time 0 is reached from the current orientation (as the position part is).
+
+    Raises:
+        TrajectoryError: a rotation that is not a unit quaternion (non-finite or norm far from 1).
+    """
+    times, quats, ws, wds = [], [], [], []
+    for i, pt in enumerate(msg.points):
+        r = pt.transforms[0].rotation
+        quat = np.array([r.x, r.y, r.z, r.w], dtype=float)
+        norm = float(np.linalg.norm(quat)) if np.isfinite(quat).all() else math.nan
+        if not (abs(norm - 1.0) < 1e-3):
+            raise TrajectoryError(f"point {i}: rotation {quat.tolist()} is not a unit quaternion")
+        times.append(pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec)
+        quats.append(quat / norm)
+        w = pt.velocities[0].angular if len(pt.velocities) == 1 else None
+        a = pt.accelerations[0].angular if len(pt.accelerations) == 1 else None
+        ws.append((w.x, w.y, w.z) if w is not None else (0.0, 0.0, 0.0))
+        wds.append((a.x, a.y, a.z) if a is not None else (0.0, 0.0, 0.0))
+    if times[0] > 0.0:
+        times.insert(0, 0.0)
+        quats.insert(0, ori.quaternion_from_matrix(R_now))
+        ws.insert(0, tuple(w_now))
+        wds.insert(0, (0.0, 0.0, 0.0))
+    start = rosutil.stamp_to_s(msg.header.stamp)
+    start = t_now if start == 0.0 else start
+    w_arr, wd_arr = np.array(ws, dtype=float), np.array(wds, dtype=float)
+    if not (np.isfinite(w_arr).all() and np.isfinite(wd_arr).all()):
+        raise TrajectoryError("non-finite angular velocity or acceleration")
+    return OrientationTrajectory(times, np.array(quats), w_arr, wd_arr, start)
+
+
 def _rot_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
     """Rotation matrix -> unit quaternion (w, x, y, z)."""
     tr = float(R[0, 0] + R[1, 1] + R[2, 2])
@@ -629,8 +803,17 @@ def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
     sp: SetpointParams = from_flat(SetpointParams, params, "setpoint.")
     gains = from_flat(LAWS[p.law].Gains, params, "gains.")
     model = believed_model(p.robot, mp)
-    make_law(p.law, model, gains)
     n = model.nv
+    # derive and check the gains before anything starts, at the simulator's start (the launcher passes it
+    # as gains_q0; without one the simulator starts at zeros)
+    if p.gains_q0 and len(p.gains_q0) != n:
+        raise ValueError(f"'gains_q0': expected {n} values for the joints {joints}, got {len(p.gains_q0)}")
+    q0 = np.asarray(p.gains_q0, dtype=float) if p.gains_q0 else np.zeros(n)
+    given = [k[len("gains."):] for k in params if k.startswith("gains.")]
+    gains, _ = gainlib.resolve_gains(p.law, model, gains, given, q0, 1.0 / p.control_rate_hz, p.default_gains,
+                                     p.gains_bandwidth, p.gains_damping)
+    make_law(p.law, model, gains)
+    setpoint_rotation(sp.orientation)
     if sp.position and len(sp.position) != n:
         raise ValueError(f"'setpoint.position': expected {n} values for the joints {joints}, got {len(sp.position)}")
     if sp.pose and len(sp.pose) != 3:

@@ -95,6 +95,18 @@ class WaypointParams:
 
 
 @dataclass(frozen=True)
+class ViaPoseParams:
+    """Scripted SE(3) via poses (``via_poses.*``): rest-to-rest straight segments from the start pose."""
+
+    poses: tuple[float, ...] = param((), "end-effector via poses flattened pose by pose (k x 7: x, y, z [m], "
+                                     "quaternion qx, qy, qz, qw) in world; a pose equal to the previous one is a "
+                                     "dwell (() = none)")
+    durations: tuple[float, ...] = param((), "duration of each segment, the first from the start pose [s] "
+                                         "(quintic timing, orientation by SLERP: rc2_planning.se3.SE3Segments)",
+                                         low=1e-3)
+
+
+@dataclass(frozen=True)
 class StartParams:
     """Start state (``start.*``)."""
 
@@ -152,6 +164,7 @@ class PlannerNode(Node):
         self.gp: GoalParams = rosutil.declare_params(self, GoalParams, "goal.")
         self.wp: WaypointParams = rosutil.declare_params(self, WaypointParams, "waypoints.")
         self.sp: StartParams = rosutil.declare_params(self, StartParams, "start.")
+        self.vp: ViaPoseParams = rosutil.declare_params(self, ViaPoseParams, "via_poses.")
         try:
             self.model = RobotModel.from_robot(self.p.robot)
             self.n = self.model.nv
@@ -172,6 +185,11 @@ class PlannerNode(Node):
                                  f"{len(self.wp.positions) // self.n} waypoints")
             if self.gp.position and self.wp.positions:
                 raise ValueError("give goal.position or waypoints.positions, not both")
+            if self.vp.poses and (len(self.vp.poses) % 7 or len(self.vp.durations) * 7 != len(self.vp.poses)):
+                raise ValueError(f"via_poses: {len(self.vp.poses)} values and {len(self.vp.durations)} durations: "
+                                 "give 7 values (x, y, z, qx, qy, qz, qw) and one duration per pose")
+            if self.vp.poses and (self.gp.position or self.wp.positions):
+                raise ValueError("give via_poses.poses or a joint goal, not both")
         except (ValueError, TypeError) as exc:
             raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
         self.joint_names = list(self.model.joint_names)
@@ -188,13 +206,13 @@ class PlannerNode(Node):
         self.create_subscription(JointState, "planner/joint_goal", self.on_joint_goal, 10)
         self.create_subscription(JointTrajectory, "planner/waypoints", self.on_waypoints, 10)
         self.create_subscription(PoseStamped, "planner/cartesian_goal", self.on_cartesian_goal, 10)
-        self.scripted_pending = bool(self.gp.position or self.wp.positions)
+        self.scripted_pending = bool(self.gp.position or self.wp.positions or self.vp.poses)
         if self.start is None:
             self.create_subscription(JointState, "joint_states", self.on_joint_states, rosutil.STATE_QOS)
         if self.scripted_pending and self.start is not None:
             # a scripted goal that cannot be planned is a configuration error: refuse to start
             plan = self._plan_scripted()
-            if plan is None:
+            if plan is None and self.n_rejected:  # (via poses publish without a joint plan)
                 raise rosutil.ParameterError(f"node '{self.get_name()}': scripted goal refused: {self.last_reason}")
 
     # ------------------------------------------------------------------------- helpers
@@ -281,6 +299,8 @@ class PlannerNode(Node):
         try:
             if q0 is None:
                 raise GoalRejected("no start position known")
+            if self.vp.poses:
+                return self._plan_via_poses(q0)
             if self.gp.position:
                 plan = self.planner.plan_joint(q0, self.gp.position, self.gp.duration_s)
             else:
@@ -291,6 +311,40 @@ class PlannerNode(Node):
             return None
         self._publish(plan, self.p.start_time_s, cartesian=False)
         return plan
+
+    def _plan_via_poses(self, q0: np.ndarray) -> Plan | None:
+        """via_poses: SE(3) segments from fk(q0), published as /cartesian_trajectory with orientation."""
+        from rc2_control import orientation as ori
+        from rc2_planning.se3 import SE3Segments
+
+        vals = np.asarray(self.vp.poses, dtype=float).reshape(-1, 7)
+        try:
+            poses = [self.model.fk(q0)] + [ori.transform(ori.matrix_from_quaternion(v[3:]), v[:3]) for v in vals]
+            path = SE3Segments(poses, list(self.vp.durations))
+        except ValueError as exc:
+            self._reject("via poses", str(exc))
+            return None
+        msg = MultiDOFJointTrajectory()
+        msg.header.stamp = rosutil.s_to_stamp(self.p.start_time_s)
+        msg.header.frame_id = "world"
+        msg.joint_names = [self.model.ee_frame]
+        for pt in path.multidof_points(self.p.sample_period_s):
+            tr = Transform()
+            tr.translation.x, tr.translation.y, tr.translation.z = (float(v) for v in pt.translation)
+            tr.rotation.x, tr.rotation.y, tr.rotation.z, tr.rotation.w = (float(v) for v in pt.rotation)
+            vel, acc = Twist(), Twist()
+            vel.linear.x, vel.linear.y, vel.linear.z, vel.angular.x, vel.angular.y, vel.angular.z = (
+                float(v) for v in pt.velocity)
+            acc.linear.x, acc.linear.y, acc.linear.z, acc.angular.x, acc.angular.y, acc.angular.z = (
+                float(v) for v in pt.acceleration)
+            msg.points.append(MultiDOFJointTrajectoryPoint(transforms=[tr], velocities=[vel], accelerations=[acc],
+                                                           time_from_start=_duration(pt.time_from_start)))
+        self.cart_pub.publish(msg)
+        self.n_published += 1
+        self.diag.set("ok", f"published an SE(3) trajectory through {len(vals)} via poses: {len(msg.points)} "
+                      f"points, {path.t_end:.4g} s", 0.0, trajectories_published=self.n_published)
+        self.log.info(f"SE(3) trajectory through {len(vals)} via poses, {path.t_end:.6g} s, published")
+        return None
 
     # ------------------------------------------------------------------------- callbacks
     def on_joint_states(self, msg: JointState) -> None:
