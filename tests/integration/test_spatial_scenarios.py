@@ -1,4 +1,5 @@
-"""Bag-backed tests of the iiwa7 scenarios (config/scenarios/iiwa7_*.yaml, issue 16).
+"""Bag-backed tests of the spatial-arm scenarios (config/scenarios/iiwa7_*.yaml, scara_pick_and_place,
+arm_pid_derived_gains).
 
 Each scenario runs through ``rc2 launch`` (lockstep, 1 kHz); the recorded /joint_states are checked
 against closed forms computed with rc2's model (the believed model is the true one in these
@@ -24,8 +25,8 @@ def model() -> RobotModel:
     return RobotModel.from_robot("iiwa7")
 
 
-def _run(run_scenario, name):  # type: ignore[no-untyped-def]
-    res = run_scenario(name)
+def _run(run_scenario, name, overrides=None):  # type: ignore[no-untyped-def]
+    res = run_scenario(name, overrides=overrides)
     assert res.returncode == 0, res.stdout
     assert "no /joint_commands for the state" not in res.stdout, res.stdout  # no lockstep timeout
     return res
@@ -137,3 +138,80 @@ def test_iiwa7_sns_bounds_the_joint_velocities_and_reaches_the_pose(run_scenario
     T_d[:3, 3] = [0.62, 0.06, 0.55]
     err = _pose_errors(model, js, T_d)
     assert err[-1] < 1e-4  # reached (later than the unbounded law would) [m + rad]
+
+
+# --- scara_pick_and_place ------------------------------------------------------------------------------
+
+#: via frames of config/scenarios/scara_pick_and_place.yaml: (time [s], position [m], yaw of the tool [rad])
+_YAW0, _YAW1 = 1.2, 1.2 + np.pi / 2
+PICK_AND_PLACE = [
+    (1.0, (1.40, 1.10, 0.75), _YAW0),  # approach: above the pick point
+    (1.5, (1.40, 1.10, 0.60), _YAW0),  # descend
+    (1.8, (1.40, 1.10, 0.60), _YAW0),  # grasp dwell
+    (2.3, (1.40, 1.10, 0.75), _YAW0),  # lift
+    (3.5, (1.00, 1.60, 0.75), _YAW1),  # transfer, turning the tool 90 degrees
+    (4.0, (1.00, 1.60, 0.60), _YAW1),  # descend
+    (4.3, (1.00, 1.60, 0.60), _YAW1),  # release dwell
+    (4.8, (1.00, 1.60, 0.75), _YAW1),  # retreat
+]
+
+
+def test_scara_pick_and_place_reaches_every_via_frame_on_time(run_scenario, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """pose_clik follows the SE(3) segments: each via frame reached at its time, orientation included."""
+    from rc2_bringup.spatial_plots import plot_pose_tracking, pose_tracking
+
+    res = _run(run_scenario, "scara_pick_and_place")
+    tr = pose_tracking(res.bag)
+    assert tr.t.size >= 2400  # 500 Hz for 5 s
+    # at rest at a via frame the CLIK error only carries the one-step command hold of the motion
+    # just before it (which ends with zero velocity and acceleration; measured <= 9.4e-5 m and
+    # 3.2e-4 rad): 1 mm and 1 mrad, far below the 0.15 m and 1.57 rad of the motions
+    VIA_POS, VIA_ANG = 1e-3, 1e-3
+    for t_via, p_via, yaw in PICK_AND_PLACE:
+        k = int(np.argmin(np.abs(tr.t - t_via)))
+        assert abs(tr.t[k] - t_via) < 1e-6
+        R_via = ori.rot_z3(yaw) @ ori.rot_x3(np.pi)
+        assert np.linalg.norm(tr.p[k] - p_via) < VIA_POS, (t_via, tr.p[k])
+        assert ori.axis_angle(R_via @ tr.R[k].T)[1] < VIA_ANG, t_via
+    # along the whole path: within 1 mm / 5 mrad of the reference (measured 1.5e-4 m, 5.2e-4 rad: the
+    # velocity feed-forward is exact, the lag is the one-step hold at 500 Hz)
+    for i in range(tr.t_ref.size):
+        k = int(np.argmin(np.abs(tr.t - tr.t_ref[i])))
+        assert np.linalg.norm(tr.p[k] - tr.p_ref[i]) < 1e-3
+        assert ori.axis_angle(tr.R_ref[i] @ tr.R[k].T)[1] < 5e-3
+    png = plot_pose_tracking(res.bag_dir, tmp_path / "scara_pick_and_place.png", tuple(v[0] for v in PICK_AND_PLACE))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- one scenario, two robots: derived default gains -----------------------------------------------------
+
+IIWA7 = {"sim.robot": "iiwa7", "controller.robot": "iiwa7", "sim.initial_position": Q0.tolist()}
+
+
+@pytest.mark.parametrize("overrides", [{}, IIWA7], ids=["planar_2r", "iiwa7"])
+def test_one_scenario_runs_on_planar_2r_and_iiwa7_with_derived_gains(run_scenario, overrides) -> None:  # type: ignore[no-untyped-def]
+    """arm_pid_derived_gains (no gains given): PID holds the start against gravity on either robot."""
+    robot = RobotModel.from_robot(overrides.get("sim.robot", "planar_2r"))
+    res = _run(run_scenario, "arm_pid_derived_gains", overrides=overrides)
+    assert "derived from the believed inertia at q0" in res.stdout, res.stdout
+    js = res.bag.joint_states()
+    cmd = res.bag.joint_states("/joint_commands")
+    q0 = js.position[0]
+    assert js.t.size >= 1900
+    assert np.isfinite(js.position).all()
+    # bounded: gravity acts before the integral builds up. The derived gains give every joint of either
+    # robot the same bandwidth, so the sag is alike on both (measured 0.051 rad on each); 0.08 rad
+    assert np.abs(js.position - q0).max() < 0.08
+    # within the limits without clamping (the commands sent are the law's)
+    assert np.all(np.abs(cmd.effort) <= robot.effort_limit + 1e-9)
+    # the integral removes the gravity offset: after 2 s (slowest closed-loop pole ~ ω/4 = 5 rad/s,
+    # e^{-10} of the sag ~ 2e-6; measured 6e-7 on planar_2r, 1.9e-6 on iiwa7)
+    assert np.abs(js.position[-1] - q0).max() < 1e-4
+
+
+def test_uniform_gains_on_iiwa7_are_refused_before_anything_starts(run_scenario) -> None:  # type: ignore[no-untyped-def]
+    res = run_scenario("arm_pid_derived_gains", overrides={**IIWA7, "controller.default_gains": "uniform"},
+                       record=False)
+    assert res.returncode != 0
+    assert "UNSTABLE" in res.stdout and "derived defaults would be" in res.stdout, res.stdout
+    assert "started controller" not in res.stdout

@@ -473,3 +473,43 @@ def test_gains_change_at_run_time_after_validation(harness) -> None:
     c = h.sim.answer(0.002, [0.0, 0.0], [0.0, 0.0])
     assert c is not None
     np.testing.assert_allclose(c.effort, [15.0, 20.0], atol=G_TOL)
+
+
+def test_gains_not_given_are_derived_from_the_inertia_at_the_first_state(harness) -> None:
+    """pd_gravity without gains.*: Kp_i = ω² M̂_ii(q0), Kd_i = 2ζω M̂_ii(q0) at the first state (ω = 20, ζ = 1)."""
+    from rc2_control.gains import derive_gains
+
+    model = RobotModel.from_robot("planar_2r")
+    q0, qd0, qs = np.array([0.3, -0.5]), np.array([0.1, -0.2]), np.array([0.4, -0.3])
+    h = harness({"law": "pd_gravity", "setpoint.position": qs.tolist(), "control_rate_hz": 1000.0})
+    a = h.sim.answer(0.0, q0, qd0)
+    assert a is not None
+    g = derive_gains("pd_gravity", model, q0, 1e-3)
+    m = np.diag(model.inertia(q0))
+    np.testing.assert_allclose(g.kp, 400.0 * m, rtol=1e-12)  # the formula itself
+    np.testing.assert_allclose(g.kd, 40.0 * m, rtol=1e-12)
+    expected = np.asarray(g.kp) * (qs - q0) - np.asarray(g.kd) * qd0 + model.gravity(q0)
+    np.testing.assert_allclose(a.effort, expected, atol=G_TOL)
+    # a given field is kept, the others still derived
+    h2 = harness({"law": "pd_gravity", "setpoint.position": qs.tolist(), "gains.kp": [50.0]})
+    b = h2.sim.answer(0.0, q0, qd0)
+    assert b is not None
+    np.testing.assert_allclose(b.effort, 50.0 * (qs - q0) - np.asarray(g.kd) * qd0 + model.gravity(q0), atol=G_TOL)
+
+
+def test_gains_unstable_at_the_control_rate_refuse_to_start() -> None:
+    """iiwa7 with the uniform defaults (Kd = 20 on a wrist of M_77 ~ 1e-3 kg m²) at 1 kHz: refused, with the reason."""
+    context = Context()
+    rclpy.init(context=context)
+    q0 = [0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]
+    try:
+        for params in ({"robot": "iiwa7", "law": "pd_gravity", "default_gains": "uniform", "gains_q0": q0},
+                       {"robot": "iiwa7", "law": "pid", "gains.kd": [20.0], "gains_q0": q0}):
+            with pytest.raises(ValueError, match=r"UNSTABLE.*derived defaults would be"):
+                ControllerNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
+        node = ControllerNode(context=context, parameter_overrides=[  # derived: accepted
+            Parameter("robot", value="iiwa7"), Parameter("law", value="pid"), Parameter("gains_q0", value=q0)])
+        assert np.asarray(node.gains.kd).size == 7
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
