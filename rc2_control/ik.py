@@ -161,6 +161,8 @@ class LevenbergMarquardtIK:
         if self.candidates == 1:
             return self.random_configuration()
         cands = self.rng.uniform(self._draw_lo, self._draw_hi, size=(self.candidates, self._draw_lo.size))
+        if self._fast is not None:
+            return np.asarray(cands[self._fast[1](T_d, cands)], dtype=float)
         p_d, R_d = T_d[:3, 3], T_d[:3, :3]
         best, best_cost = 0, math.inf
         for i in range(self.candidates):
@@ -179,14 +181,18 @@ class LevenbergMarquardtIK:
             return np.asarray(T, dtype=float), np.asarray(J, dtype=float)
         return self.model.fk(q, self.frame), self.model.jacobian(q, self.frame)
 
-    def _pinocchio_run(self) -> Callable[[Array, Array], tuple[Array, float, int]] | None:
-        """The LM start over Pinocchio directly (a RobotModel without coordinate mapping), else None.
+    def _pinocchio_run(self) -> tuple[Callable[[Array, Array], tuple[Array, float, int]],
+                                      Callable[[Array, Array], int]] | None:
+        """(LM start, best-candidate index) over Pinocchio directly, for a RobotModel without coordinate
+        mapping and with unit weights; else None (the generic loop runs).
 
-        Per iteration: one ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED; it places the frame too),
-        the rotation error by ``pin.log3`` (C++), and the step by the push-through identity
-        Δq = (JᵀJ + λI)⁻¹ Jᵀe = Jᵀ (J Jᵀ + λI)⁻¹ e: a 6 x 6
-        symmetric positive definite solve (Cholesky) instead of an n x n one. Same iterates as
-        :meth:`_run_generic` to round-off. Unit weights only (else the generic loop runs).
+        Per iteration: one ``computeFrameJacobian`` (LOCAL_WORLD_ALIGNED; it places the frame too), the
+        rotation error by ``pin.log3`` (C++), and the step by the push-through identity
+        Δq = (JᵀJ + λI)⁻¹ Jᵀe = Jᵀ (J Jᵀ + λI)⁻¹ e: one 6 x 6 solve instead of an n x n one, through
+        numpy's LAPACK gufunc without the ``np.linalg.solve`` wrapper (whose argument checks cost more
+        than the solve; measured: a Cholesky factor plus two general solves was slower still, numpy
+        having no triangular solve). J Jᵀ + λI is symmetric positive definite for λ > 0. Same
+        iterates as :meth:`_run_generic` to round-off.
         """
         import pinocchio as pin
 
@@ -194,23 +200,30 @@ class LevenbergMarquardtIK:
         data = getattr(self.model, "_data", None)
         frame_id = getattr(self.model, "frame_id", None)
         if (pm is None or data is None or frame_id is None or pm.nq != pm.nv or pm.nv != self.model.nv
-                or not np.all(self.W == 1.0)):  # (weighted errors: the generic loop)
+                or not np.all(self.W == 1.0)):
             return None
+        try:
+            from numpy.linalg import _umath_linalg
+
+            solve6: Callable[[Array, Array], Array] = _umath_linalg.solve1
+        except (ImportError, AttributeError):  # another numpy layout: the public wrapper
+            solve6 = np.linalg.solve  # type: ignore[assignment]
         fid = frame_id(self.frame)
         lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         cfj, log3, oMf = pin.computeFrameJacobian, pin.log3, data.oMf
+        fkin, place = pin.forwardKinematics, pin.updateFramePlacement
         lo, hi, tol, lambda0, max_iter = self.lo, self.hi, self.tol, self.lambda0, self.max_iter
-        eye6 = np.eye(6)
-        cholesky, solve = np.linalg.cholesky, np.linalg.solve
-        sqrt = math.sqrt
+        maximum, minimum, vdot, dot = np.maximum, np.minimum, np.vdot, np.dot
+        diag6 = np.arange(6)
+        sqrt, acos = math.sqrt, math.acos
 
         def pose_err(R_d: Array, p_d: Array, q: Array) -> tuple[Array, Array, float]:
             J = cfj(pm, data, q, fid, lwa)
             M = oMf[fid]
             e = np.empty(6)
             e[:3] = p_d - M.translation
-            e[3:] = log3(R_d @ M.rotation.T)
-            return J, e, float(e @ e)
+            e[3:] = log3(dot(R_d, M.rotation.T))
+            return J, e, float(dot(e, e))
 
         def run(T_d: Array, q: Array) -> tuple[Array, float, int]:
             R_d, p_d = T_d[:3, :3], T_d[:3, 3]
@@ -218,16 +231,15 @@ class LevenbergMarquardtIK:
             E = 0.5 * ee
             mu = self.mu0
             stall = 0
+            it = 0
             for it in range(1, max_iter + 1):
                 if sqrt(ee) < tol:
                     return q, sqrt(ee), it - 1
-                lam = mu * (E + lambda0)
-                A = J @ J.T
-                A += lam * eye6
-                L = cholesky(A)
-                dq = J.T @ solve(L.T, solve(L, e))
-                q_new = q + dq
-                np.clip(q_new, lo, hi, out=q_new)
+                A = dot(J, J.T)
+                A[diag6, diag6] += mu * (E + lambda0)
+                q_new = q + dot(J.T, solve6(A, e))
+                maximum(q_new, lo, out=q_new)
+                minimum(q_new, hi, out=q_new)
                 J_new, e_new, ee_new = pose_err(R_d, p_d, q_new)
                 E_new = 0.5 * ee_new
                 if E_new < E:
@@ -241,12 +253,25 @@ class LevenbergMarquardtIK:
                     break
             return q, sqrt(ee), it
 
-        return run
+        def best(T_d: Array, cands: Array) -> int:
+            R_d, p_d = T_d[:3, :3], T_d[:3, 3]
+            k, best_cost = 0, math.inf
+            for i in range(cands.shape[0]):
+                fkin(pm, data, cands[i])
+                M = place(pm, data, fid)
+                dp = p_d - M.translation
+                c = 0.5 * (float(vdot(R_d, M.rotation)) - 1.0)
+                cost = float(dot(dp, dp)) + 0.01 * acos(max(-1.0, min(1.0, c))) ** 2
+                if cost < best_cost:
+                    k, best_cost = i, cost
+            return k
+
+        return run, best
 
     def _run(self, T_d: Array, q: Array) -> tuple[Array, float, int]:
         """One LM start from q (already inside the box): (q, |e|, iterations)."""
         if self._fast is not None:
-            return self._fast(T_d, q)
+            return self._fast[0](T_d, q)
         return self._run_generic(T_d, q)
 
     def _run_generic(self, T_d: Array, q: Array) -> tuple[Array, float, int]:

@@ -1,8 +1,8 @@
 description: |
   iiwa7 6-D Cartesian feedback linearisation (law pose_fl, 002 eqs. (120)-(124) with a quaternion
   orientation error): the tool moves to p_d = (0.55, 0.15, 0.55) while its orientation is held at
-  the start orientation (the controller gives no orientation set-point yet, see docs/spatial.md).
-  Gains derived from the sampling rate: Kp = 400, Kd = 40, null-space damping 40 [1/s].
+  the start orientation (no setpoint.orientation given). No gains given: the controller derives them
+  from the sampling rate: Kp = 400, Kd = 40, null-space damping 40 [1/s].
 robot: iiwa7
 duration: 2.0
 record: [/joint_states, /joint_commands, controller/reference, controller/ee_pose]
@@ -18,6 +18,5 @@ nodes:
     name: controller
     parameters:
       law: pose_fl
-      gains: {kp: [400.0], kd: [40.0], kd_null: 40.0}
       setpoint: {pose: [0.55, 0.15, 0.55]}
     required: true

@@ -1,6 +1,6 @@
 description: >-
-  iiwa7 held at a bent posture by PD + gravity (gains derived from the believed inertia at q0:
-  Kp_i = w^2 M_ii(q0), Kd_i = 2 zeta w M_ii(q0), w = 20 rad/s, zeta = 1); from t = 0.5 s to 1.0 s the
+  iiwa7 held at a bent posture by PD + gravity (no gains given: the controller derives them from the
+  believed inertia at q0, Kp_i = w^2 M_ii(q0), Kd_i = 2 zeta w M_ii(q0), w = 20 rad/s, zeta = 1); from t = 0.5 s to 1.0 s the
   simulator pushes link 5 with 18 N along its x axis and 12 N along its z axis at the point
   (0, 0.05, 0.1) of the link (rotating with it). The momentum residual (002 §20, K_I = 200 1/s)
   detects it, isolates link 5 (joints 6 and 7 feel nothing) and identifies the force at the known
@@ -24,8 +24,6 @@ nodes:
     parameters:
       law: pd_gravity
       setpoint: {position: [0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1]}
-      gains: {kp: [700.4897, 1023.0583, 198.2167, 214.719, 5.0582, 3.5044, 0.4],
-              kd: [70.049, 102.3058, 19.8217, 21.4719, 0.5058, 0.3504, 0.04]}
     required: true
   - module: collision_detector
     name: collision_detector

@@ -1,6 +1,6 @@
 description: |
   iiwa7 computed torque (002 eq. (87)) on the exact model, tracking a 1.5 s quintic that starts where
-  the arm is. Gains derived from the sampling rate (rc2_control.gains.derive_gains: acceleration
+  the arm is. No gains given: the controller derives them (rc2_control.gains.derive_gains: acceleration
   units, omega = 20 rad/s, zeta = 1 -> Kp = 400, Kd = 40 on every joint); the uniform planar
   defaults on torque-unit laws would diverge on this arm (wrist inertia ~1e-3 kg m^2).
 robot: iiwa7
@@ -26,5 +26,4 @@ nodes:
     parameters:
       law: computed_torque
       wait_for_trajectory: true
-      gains: {kp: [400.0], kd: [40.0]}
     required: true
