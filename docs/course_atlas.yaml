@@ -670,3 +670,45 @@ entries:
   code: rc2_control.laws.adaptive.Adaptive
   test: tests/unit/test_laws.py::test_adaptive_estimates_an_unknown_tip_payload
   scenario: config/scenarios/planar_2r_adaptive_payload.yaml
+- item: 003 §3.7
+  title: 6-D CLIK with the orientation error as axis-angle, unit quaternion or Euler angles (analytic Jacobian)
+  code: rc2_control.ik.pose_task
+  test: tests/unit/test_ik_spatial.py::test_clik_orientation_error_decays_exponentially_at_rate_K
+  scenario: config/scenarios/iiwa7_null_space_posture.yaml
+- item: 003 §2
+  title: Euler angles ZYZ and RPY extracted right at their representation singularities
+  code: rc2_control.orientation.euler_zyz
+  test: tests/unit/test_orientation.py::test_euler_zyz_rebuilds_the_rotation_at_theta_0_and_pi
+- item: 003 §3
+  title: Joint-limited Levenberg-Marquardt inverse kinematics with seeded restarts (iiwa7, SCARA)
+  code: rc2_control.ik.LevenbergMarquardtIK
+  test: tests/unit/test_ik_spatial.py::test_lm_solves_200_random_reachable_poses_inside_the_limits
+- item: 003 §3
+  title: Decoupled position/orientation inverse kinematics of an S-R-S arm with a spherical wrist
+  code: rc2_control.ik.SphericalWristIK
+  test: tests/unit/test_ik_spatial.py::test_decoupled_srs_solution_recovers_the_configuration_and_only_valid_ones
+- item: 002 eqs. (118)-(124)
+  title: Cartesian J-transpose PD and feedback linearisation with a full pose reference (6-D error)
+  code: rc2_control.laws.pose.PoseFl
+  test: tests/unit/test_laws_iiwa7.py::test_law_runs_two_seconds_on_iiwa7_with_derived_gains
+  scenario: config/scenarios/iiwa7_cartesian_pose.yaml
+- item: 002 eqs. (75)-(93)
+  title: Default gains from the believed inertia (Kp = ω² M̂_ii(q₀), Kd = 2ζω M̂_ii(q₀)) and the sampled-stability check at start-up
+  code: rc2_control.gains.resolve_gains
+  test: tests/node/test_controller_node.py::test_gains_not_given_are_derived_from_the_inertia_at_the_first_state
+  scenario: config/scenarios/arm_pid_derived_gains.yaml
+- item: 003 §4
+  title: Straight SE(3) segments with the orientation by angle-axis (SLERP), timed pick and place on the SCARA
+  code: rc2_planning.se3.SE3Segments
+  test: tests/integration/test_spatial_scenarios.py::test_scara_pick_and_place_reaches_every_via_frame_on_time
+  scenario: config/scenarios/scara_pick_and_place.yaml
+- item: 002 §20.3.3
+  title: Collision detection, isolation and identification on iiwa7 with contacts on different links
+  code: rc2_control.collision.identify_force
+  test: tests/unit/test_collision_iiwa7.py::test_contact_is_detected_isolated_and_identified
+  scenario: config/scenarios/iiwa7_collision.yaml
+- item: 002 §2.6
+  title: SNS on iiwa7 with a 6-D pose task under joint velocity bounds
+  code: rc2_control.laws.pose.PoseClik
+  test: tests/unit/test_redundancy_iiwa7.py::test_sns_meets_the_velocity_limits_and_scales_the_pose_task_only_when_needed
+  scenario: config/scenarios/iiwa7_sns.yaml
