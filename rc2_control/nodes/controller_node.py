@@ -138,9 +138,10 @@ class ControllerNode(Node):
         try:
             spec = load_robot_spec(self.p.robot) if not self.p.robot.endswith(".urdf") else None
             self.model = believed_model(self.p.robot, self.mp)
+            self.law: Law = make_law(self.p.law, self.model, self.gains)  # (names wrong-length gains)
             if self.p.gains_q0:
                 self.gains = self._resolve_gains(np.asarray(self.p.gains_q0, dtype=float))
-            self.law: Law = make_law(self.p.law, self.model, self.gains)
+                self.law = make_law(self.p.law, self.model, self.gains)
             self.n = self.model.nv
             fv = self.mp.viscous_friction or (spec.viscous_friction if spec else ())
             friction = np.zeros(self.n) if not fv else np.asarray(fv if len(fv) == self.n else fv * self.n, float)
@@ -810,6 +811,7 @@ def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
         raise ValueError(f"'gains_q0': expected {n} values for the joints {joints}, got {len(p.gains_q0)}")
     q0 = np.asarray(p.gains_q0, dtype=float) if p.gains_q0 else np.zeros(n)
     given = [k[len("gains."):] for k in params if k.startswith("gains.")]
+    make_law(p.law, model, gains)  # wrong-length gains are named by the law first
     gains, _ = gainlib.resolve_gains(p.law, model, gains, given, q0, 1.0 / p.control_rate_hz, p.default_gains,
                                      p.gains_bandwidth, p.gains_damping)
     make_law(p.law, model, gains)
