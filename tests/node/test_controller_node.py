@@ -513,3 +513,40 @@ def test_gains_unstable_at_the_control_rate_refuse_to_start() -> None:
         node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_pose_setpoint_orientation_reaches_the_pose_laws(harness) -> None:
+    """pose_pd on iiwa7: controller/pose_setpoint's orientation is the law's R_d (its command is the law's)."""
+    from geometry_msgs.msg import PoseStamped
+
+    from rc2_control import orientation as ori
+    from rc2_control.laws import Reference, make_law
+
+    iiwa = RobotModel.from_robot("iiwa7")
+    names = list(iiwa.joint_names)
+    q = np.array([0.1, 0.6, -0.2, -1.2, 0.3, 0.8, 0.1])
+    h = harness({"robot": "iiwa7", "law": "pose_pd", "gains_q0": q.tolist(), "clamp_effort": False})
+    pub = h.sim.create_publisher(PoseStamped, "controller/pose_setpoint", 10)
+    T0 = iiwa.fk(q)
+    R_d = ori.rot_z3(0.1) @ T0[:3, :3]
+    p_d = T0[:3, 3] + [0.01, 0.0, -0.01]
+    msg = PoseStamped()
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in p_d)
+    qx, qy, qz, qw = ori.quaternion_from_matrix(R_d)
+    msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = qx, qy, qz, qw
+    assert wait_for(lambda: pub.get_subscription_count() >= 1)
+    pub.publish(msg)
+    assert wait_for(lambda: h.ctrl.ref.rot is not None)
+    a = h.sim.answer(0.0, q, np.zeros(7), names=names)
+    assert a is not None
+    ref = Reference(7)
+    ref.x, ref.rot = p_d, R_d
+    expected = make_law("pose_pd", iiwa, h.ctrl.gains).step(0.0, q, np.zeros(7), ref)
+    np.testing.assert_allclose(a.effort, expected, atol=1e-9)
+    assert np.abs(expected - iiwa.gravity(q)).max() > 1.0  # the orientation error makes a torque
+    # a zero quaternion is rejected, the reference kept
+    msg.pose.orientation.x = msg.pose.orientation.y = msg.pose.orientation.z = msg.pose.orientation.w = 0.0
+    n0 = h.ctrl.n_rejected
+    pub.publish(msg)
+    assert wait_for(lambda: h.ctrl.n_rejected > n0)
+    np.testing.assert_allclose(h.ctrl.ref.rot, R_d, atol=1e-12)
