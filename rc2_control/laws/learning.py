@@ -173,3 +173,49 @@ class RepetitiveLearning(Law):
 
     def status(self) -> dict[str, float]:
         return {"trial": float(self.trial), "contraction_max": float(self.contraction.max())}
+
+
+class TrialSchedule:
+    """Trials of fixed duration on integer-nanosecond state stamps (002 §13.5: the robot is restarted at its
+    initial state before every trial).
+
+    A trial starts at the first state handed to :meth:`start`; the state whose stamp is ``period_s`` after
+    it is the end of that trial (the law has then seen ``period_s / dt`` samples): the caller restarts the
+    robot, calls the law's ``end_trial`` and starts the next trial at the next state. :meth:`add` accumulates
+    the squared tracking error so that each trial's RMS error can be reported.
+
+    Attributes:
+        trial: number of the current trial (1-based).
+        start_ns: stamp of the current trial's first state (-1 = the next state starts a trial).
+        history: RMS tracking error (over joints and samples) of every finished trial [rad].
+    """
+
+    def __init__(self, period_s: float) -> None:
+        if not (np.isfinite(period_s) and period_s > 0):
+            raise ValueError(f"trial period must be > 0, got {period_s}")
+        self.period_ns = round(period_s * 1e9)
+        self.trial = 1
+        self.start_ns = -1
+        self.history: list[float] = []
+        self._sq = 0.0
+        self._count = 0
+
+    def start(self, ns: int) -> None:
+        self.start_ns = ns
+
+    def ended(self, ns: int) -> bool:
+        """True when the state stamped ``ns`` is the end of the current trial."""
+        return self.start_ns >= 0 and ns - self.start_ns >= self.period_ns
+
+    def add(self, e: Vec) -> None:
+        self._sq += float(np.dot(e, e))
+        self._count += int(e.size)
+
+    def finish(self) -> float:
+        """Close the current trial; its RMS error (0 when it saw no sample)."""
+        rms = float(np.sqrt(self._sq / self._count)) if self._count else 0.0
+        self.history.append(rms)
+        self._sq, self._count = 0.0, 0
+        self.trial += 1
+        self.start_ns = -1
+        return rms

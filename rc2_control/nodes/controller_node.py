@@ -27,10 +27,12 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from rc2_control.believed import BelievedModelParams, believed_model
 from rc2_control.laws import LAWS, Law, Reference, clamp, make_law
+from rc2_control.laws.learning import TrialSchedule
 from rc2_control.trajectory import (
     Trajectory,
     TrajectoryError,
@@ -90,9 +92,21 @@ class CircleParams:
                            low=0.0)
 
 
+@dataclass(frozen=True)
+class TrialParams:
+    """Repeated trials of a joint trajectory (``trials.*``, 002 §13.5): period 0 = one continuous run."""
+
+    period_s: float = param(0.0, "trial duration T [s]: at the state T after a trial's first state the "
+                            "controller calls reset_service, calls the law's end_trial (the learning update) "
+                            "and restarts the trajectory at the next state (0 = no trials)", low=0.0)
+    reset_service: str = param("sim/reset", "std_srvs/Trigger service that puts the robot back at its initial "
+                               "state (the state is answered only once it has replied: deterministic in lockstep)")
+
+
 #: parameter groups of the node: prefix -> dataclass; ``gains.`` depends on the law (see all_param_classes)
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": ControllerParams, "model.": ModelParams, "setpoint.": SetpointParams, "circle.": CircleParams,
+    "trials.": TrialParams,
 }
 
 
@@ -105,6 +119,7 @@ class ControllerNode(Node):
         self.mp: ModelParams = rosutil.declare_params(self, ModelParams, "model.")
         self.sp: SetpointParams = rosutil.declare_params(self, SetpointParams, "setpoint.", dynamic=True)
         self.cp: CircleParams = rosutil.declare_params(self, CircleParams, "circle.")
+        self.tp: TrialParams = rosutil.declare_params(self, TrialParams, "trials.")
         if self.p.law not in LAWS:
             raise rosutil.ParameterError(
                 f"node '{self.get_name()}': parameter 'law' = {self.p.law!r} is not one of {sorted(LAWS)}")
@@ -134,6 +149,7 @@ class ControllerNode(Node):
                 raise ValueError(f"setpoint.position: expected {self.n} values, got {len(self.sp.position)}")
             if self.sp.pose and len(self.sp.pose) != 3:
                 raise ValueError(f"setpoint.pose: expected 3 values (x, y, z), got {len(self.sp.pose)}")
+            check_trial_period(self.tp, self.gains)
             self.circle_center: np.ndarray | None = None
             if self.cp.radius > 0:
                 if len(self.cp.center) != 3:
@@ -208,6 +224,10 @@ class ControllerNode(Node):
         self.cmd.name = self.joint_names
         self.ref_msg = JointState()
         self.ref_msg.name = self.joint_names
+        # repeated trials (002 §13.5): the robot is restarted through reset_service between trials
+        self.trials = TrialSchedule(self.tp.period_s) if self.tp.period_s > 0 else None
+        self._reset_pending = False
+        self.reset_client = self.create_client(Trigger, self.tp.reset_service) if self.trials else None
         rosutil.watch_params(self, law_cls.Gains, "gains.", lambda: self.gains, self._apply_gains)
         rosutil.watch_params(self, SetpointParams, "setpoint.", lambda: self.sp, self._apply_setpoint)
         self.log.info(
@@ -337,11 +357,23 @@ class ControllerNode(Node):
                 and self.state == "running"):
             self._unanswered = msg  # answered as soon as a trajectory arrives (on_trajectory)
             return
+        if self.trials is not None and self.traj is not None and self.state == "running":
+            if self._reset_pending:
+                self._unanswered = msg  # a repeated state while the reset is on its way: answered with it
+                return
+            if self.trials.start_ns < 0:
+                self.trials.start(ns)
+                self.traj.start_time = t  # every trial runs the same trajectory from its own start
+            elif self.trials.ended(ns):
+                self._end_trial(msg, t)
+                return
         self._unanswered = None
         self._update_reference(t)
         if not self.ref.is_finite():
             self.reject("reference_nan", "reference became non-finite; holding the current position", t)
             self._hold_here(t, "non-finite reference: holding")
+        if self.trials is not None and self.trials.start_ns >= 0:
+            self.trials.add(self.ref.q - self.q)
         if self.n_answered % 100 == 0:
             status = self.active_law.status()
             if status:
@@ -388,6 +420,50 @@ class ControllerNode(Node):
             est = self.estimate_msg
             est.data = self.law.estimate_vector().tolist()
             self.estimate_pub.publish(est)
+
+    def _end_trial(self, msg: JointState, t: float) -> None:
+        """The state ``msg`` ends a trial: restart the robot, then answer it (see :meth:`_on_reset_done`)."""
+        assert self.trials is not None and self.reset_client is not None
+        if not self.reset_client.service_is_ready():
+            self.reject("trial_reset", f"trial {self.trials.trial} ended at t = {t:.4f} s but service "
+                        f"{self.reset_client.srv_name} is not available: the next trial starts where this one ended", t)
+            self._finish_trial(t)
+            self._unanswered = None
+            self.on_state(msg)
+            return
+        self._reset_pending = True
+        self._unanswered = msg
+        future = self.reset_client.call_async(Trigger.Request())
+        future.add_done_callback(lambda f: self._on_reset_done(f, t))  # type: ignore[no-untyped-call]
+
+    def _finish_trial(self, t: float) -> None:
+        assert self.trials is not None
+        trial = self.trials.trial
+        rms = self.trials.finish()
+        end_trial = getattr(self.law, "end_trial", None)
+        if callable(end_trial):
+            end_trial()
+        self.diag.update(trial=self.trials.trial, last_trial_rms_error=rms)
+        self.log.info(f"t = {t:.3f} s: trial {trial} ended, RMS tracking error {rms:.6g} rad")
+
+    def _on_reset_done(self, future: Any, t: float) -> None:
+        """The robot is back at its initial state from the next state on: the waiting state gets the last
+        command again (the step it drives is undone by the reset) and the next state starts a trial."""
+        try:
+            resp = future.result()
+            ok, why = bool(resp.success), str(resp.message)
+        except Exception as exc:  # the service went away
+            ok, why = False, repr(exc)
+        if not ok:
+            self.reject("trial_reset", f"reset at the end of a trial failed: {why}", t)
+        self._finish_trial(t)
+        self._reset_pending = False
+        msg, self._unanswered = self._unanswered, None
+        if msg is None:
+            return
+        self.cmd.header.stamp = msg.header.stamp
+        self.cmd_pub.publish(self.cmd)
+        self._answered_ns = rosutil.stamp_ns(msg.header.stamp)
 
     def _publish_pose(self, msg: JointState) -> None:
         T = self.model.fk(self.q)
@@ -611,6 +687,18 @@ def _rot_to_quat(R: np.ndarray) -> tuple[float, float, float, float]:
     return (R[k, j] - R[j, k]) / s, v[0], v[1], v[2]
 
 
+def check_trial_period(tp: TrialParams, gains: Any) -> None:
+    """A law that stores one trial (``gains.period_s``) must have the trials' period.
+
+    Raises:
+        ValueError: the two periods differ.
+    """
+    law_period = getattr(gains, "period_s", None)
+    if tp.period_s > 0 and law_period is not None and abs(float(law_period) - tp.period_s) > 1e-9:
+        raise ValueError(f"'trials.period_s' = {tp.period_s:g} s but the law's 'gains.period_s' = {law_period:g} s: "
+                         "a trial is what the law learns over, give both the same value")
+
+
 def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
     """Build what the node builds from its parameters, without ROS, so the launcher fails before anything starts.
 
@@ -630,6 +718,7 @@ def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
     gains = from_flat(LAWS[p.law].Gains, params, "gains.")
     model = believed_model(p.robot, mp)
     make_law(p.law, model, gains)
+    check_trial_period(from_flat(TrialParams, params, "trials."), gains)
     n = model.nv
     if sp.position and len(sp.position) != n:
         raise ValueError(f"'setpoint.position': expected {n} values for the joints {joints}, got {len(sp.position)}")
