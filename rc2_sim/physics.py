@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim._pybullet import pb
+from rc2_sim.actuators import DcMotor
 from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.contact import (
     Contact,
@@ -248,6 +249,8 @@ class Simulation:
         ft_sensor: a force/torque sensor (:class:`rc2_sim.contact.ForceTorqueSensor`) or None.
         targets: visual targets for the camera (``rc2_sim.targets``), movable with
             ``target_bodies[i].set_pose``.
+        actuator: DC motors with a current loop between the (clamped) torque and the joints
+            (:class:`rc2_sim.actuators.DcMotor`, 003 ch. 5), or None = ideal (the torque acts at once).
 
     Raises:
         ValueError: a bad argument (message says which and why).
@@ -270,6 +273,7 @@ class Simulation:
     environment: Environment | None = None
     ft_sensor: ForceTorqueSensor | None = None
     targets: Sequence[PlanarTarget] = ()
+    actuator: DcMotor | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -336,6 +340,8 @@ class Simulation:
         self._no_wrench = WrenchReport("", np.zeros(3), np.zeros(3))
         self.faults: list[ActuatorFault] = []
         self.wrenches: dict[str, ExternalWrench] = {}
+        if self.actuator is not None and self.actuator.n != self.n:
+            raise ValueError(f"actuator: built for {self.actuator.n} joints, the robot has {self.n}")
         self.k = 0
         self.reset()
 
@@ -517,6 +523,8 @@ class Simulation:
         self._q_hold: Vec | None = None
         self._last_wrench = self._no_wrench
         self._contacts_k = -1
+        if self.actuator is not None:
+            self.actuator.reset()
 
     @property
     def t(self) -> float:
@@ -642,6 +650,9 @@ class Simulation:
         tau = np.minimum(np.maximum(u, -self.effort_limit), self.effort_limit)
         if tau_mode:
             clamped = tau != u
+        if self.actuator is not None:  # the current loop lags the command (rc2_sim.actuators)
+            tau, saturated = self.actuator.step(tau, self.dt)
+            clamped = clamped | saturated
         if self.faults:
             tau = self._apply_faults(tau)
         tau_f = self._zero_n if self._friction_zero else self.friction_torque(self.qd)

@@ -52,6 +52,7 @@ from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
+from rc2_sim.actuators import ACTUATOR_MODELS, DcMotor
 from rc2_sim.camera import PinholeCamera
 from rc2_sim.contact import (
     ContactParams,
@@ -126,17 +127,42 @@ class CameraParams:
     depth: bool = param(False, "also publish camera/depth/image_raw (32FC1, metres)")
 
 
+@dataclass(frozen=True)
+class ActuatorParams:
+    """Actuator dynamics (``actuator.*``): DC motors behind a current loop, 003 ch. 5 (rc2_sim.actuators)."""
+
+    model: str = param("ideal", "ideal (the torque acts at once) | dc_motor (first-order current loop)",
+                       choices=ACTUATOR_MODELS)
+    time_constant_s: tuple[float, ...] = param((0.005,), "dc_motor: current-loop time constant per joint [s]",
+                                               low=1e-9)
+    torque_constant: tuple[float, ...] = param((1.0,), "dc_motor: joint-side torque constant per joint "
+                                               "(gear ratio included) [N m/A]", low=1e-12)
+    current_limit: tuple[float, ...] = param((1e9,), "dc_motor: current limit per joint [A]", low=1e-12)
+
+
+def build_actuator(ap: ActuatorParams, n: int) -> DcMotor | None:
+    """The actuator of ``actuator.*`` for ``n`` joints (None = ideal).
+
+    Raises:
+        ValueError: a parameter with neither 1 nor n values, or not positive.
+    """
+    if ap.model == "ideal":
+        return None
+    return DcMotor(n, ap.time_constant_s, ap.torque_constant, ap.current_limit)
+
+
 #: parameter groups of the node: prefix -> dataclass (``obstacle.<name>.`` uses ObstacleParams)
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": SimParams, "velocity_pd.": VelocityPdParams, "disturbance.": DisturbanceParams, "fault.": FaultParams,
-    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams,
+    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams, "actuator.": ActuatorParams,
     "contact.": ContactParams, "contact.surface.<name>.": SurfaceParams, "ft_sensor.": FtSensorParams,
     **MOBILE_PARAMETER_GROUPS,  # a mobile base (rc2_sim.nodes.mobile_sim)
 }
 
 
 PER_JOINT_PARAMETERS = ("initial_position", "initial_velocity", "viscous_friction", "coulomb_friction",
-                        "velocity_pd.kp", "velocity_pd.kd")
+                        "velocity_pd.kp", "velocity_pd.kd", "actuator.time_constant_s", "actuator.torque_constant",
+                        "actuator.current_limit")
 
 
 def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
@@ -202,6 +228,7 @@ class SimNode(Node):
         self.dp: DisturbanceParams = rosutil.declare_params(self, DisturbanceParams, "disturbance.")
         self.fp: FaultParams = rosutil.declare_params(self, FaultParams, "fault.")
         self.cp: CameraParams = rosutil.declare_params(self, CameraParams, "camera.")
+        self.ap: ActuatorParams = rosutil.declare_params(self, ActuatorParams, "actuator.")
         obstacles = []
         for name in self.p.obstacles:
             op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
@@ -328,6 +355,7 @@ class SimNode(Node):
         except ValueError as exc:
             raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
         try:
+            sim.actuator = build_actuator(self.ap, sim.n)  # actuator.*: the current loop lags the torque
             d = self.dp
             if d.link:
                 if len(d.force) != 3 or len(d.point) != 3:
