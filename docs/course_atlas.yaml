@@ -670,3 +670,33 @@ entries:
   code: rc2_control.laws.adaptive.Adaptive
   test: tests/unit/test_laws.py::test_adaptive_estimates_an_unknown_tip_payload
   scenario: config/scenarios/planar_2r_adaptive_payload.yaml
+- item: 002 §13.5
+  title: Repetitive trials restarted at the initial state (controller trials.* calls sim/reset between trials)
+  code: rc2_control.laws.learning.TrialSchedule
+  test: tests/integration/test_repetitive_learning_scenario.py::test_error_shrinks_trial_by_trial_with_exact_restarts
+  scenario: config/scenarios/planar_2r_repetitive_learning.yaml
+- item: 002 eqs. (94)-(99)
+  title: Repetitive learning control through the nodes, error shrinking trial by trial as eq. (95) predicts
+  code: rc2_control.laws.learning.RepetitiveLearning.end_trial
+  test: tests/integration/test_repetitive_learning_scenario.py::test_error_shrinks_trial_by_trial_with_exact_restarts
+  scenario: config/scenarios/planar_2r_repetitive_learning.yaml
+- item: 003 Problem 5.3
+  title: DC servomotor behind a current loop (time constant, torque constant, current limit) as a simulator actuator
+  code: rc2_sim.actuators.DcMotor
+  test: tests/unit/test_sim_actuators.py::test_step_response_is_the_first_order_closed_form
+- item: 002 eq. (49)
+  title: Motor inertia seen on the joint side, B_m = n_r² I_m, and the rigid model (M + B_m) q̈ + n = τ
+  code: rc2_control.elastic.reflected_motor_inertia
+  test: tests/unit/test_elastic_joints.py::test_stiff_joints_tend_to_the_rigid_model_with_motor_inertia
+- item: 002 §5.8.3
+  title: Elastic joints (spring between motor and link), reduced model and its link-motor oscillation
+  code: rc2_control.elastic.ElasticJointRobot
+  test: tests/unit/test_elastic_joints.py::test_free_link_motor_oscillation_has_the_two_mass_spring_period_and_keeps_momentum
+- item: 002 §5.8.3
+  title: Motor-side PD with gravity compensation for elastic joints, θ_d = q_d + K⁻¹ g(q_d)
+  code: rc2_control.elastic.ElasticPdGravity
+  test: tests/unit/test_elastic_joints.py::test_motor_side_pd_with_gravity_compensation_regulates_the_link_and_the_link_oscillates
+- item: 002 §20
+  title: Fault accommodation, a locked joint taken out of the Jacobian of a redundant arm
+  code: rc2_control.laws.accommodation.KinematicFaultTolerant
+  test: tests/unit/test_fault_accommodation.py::test_locked_joint_is_dropped_and_the_redundant_arm_keeps_its_task

@@ -90,3 +90,24 @@ def test_simulation_applies_the_lagged_torque_and_reset_clears_the_current() -> 
 def test_simulation_refuses_an_actuator_of_the_wrong_size() -> None:
     with pytest.raises(ValueError, match="actuator: built for 3 joints"):
         Simulation(load_robot_spec("planar_2r").urdf_path, actuator=DcMotor(3))
+
+
+def test_sim_node_actuator_parameters_are_validated() -> None:
+    """``actuator.*`` of the sim node: per-joint lists of 1 or n values (checked before launch), positive
+    values (checked by the parameter declaration), ideal = no actuator."""
+    from rc2_core.params import from_flat
+    from rc2_sim.nodes.sim_node import ActuatorParams, build_actuator, validate_parameters
+
+    joints = ["joint1", "joint2"]
+    validate_parameters({"actuator.time_constant_s": [0.01, 0.02]}, joints)
+    with pytest.raises(ValueError, match="'actuator.torque_constant' has 3 values"):
+        validate_parameters({"actuator.torque_constant": [1.0, 2.0, 3.0]}, joints)
+    assert build_actuator(ActuatorParams(), 2) is None
+    ap = from_flat(ActuatorParams, {"actuator.model": "dc_motor", "actuator.time_constant_s": [0.01, 0.02],
+                                    "actuator.current_limit": [3.0]}, "actuator.")
+    motor = build_actuator(ap, 2)
+    assert motor is not None and np.allclose(motor.T, [0.01, 0.02]) and np.allclose(motor.i_max, [3.0, 3.0])
+    with pytest.raises(ValueError):
+        from_flat(ActuatorParams, {"actuator.time_constant_s": [0.0]}, "actuator.")
+    with pytest.raises(ValueError):
+        from_flat(ActuatorParams, {"actuator.model": "hydraulic"}, "actuator.")
