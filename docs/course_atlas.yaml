@@ -700,3 +700,12 @@ entries:
   title: Fault accommodation, a locked joint taken out of the Jacobian of a redundant arm
   code: rc2_control.laws.accommodation.KinematicFaultTolerant
   test: tests/unit/test_fault_accommodation.py::test_locked_joint_is_dropped_and_the_redundant_arm_keeps_its_task
+- item: 002 §5.8.3
+  title: Elastic joints in the simulator with motor-side PD + gravity compensation; link ringing against the rigid model
+  code: rc2_control.laws.elastic.ElasticPdGravityLaw
+  test: tests/integration/test_elastic_joints_scenario.py::test_elastic_link_reaches_the_set_point_and_rings_unlike_the_rigid_model
+  scenario: config/scenarios/planar_2r_elastic_joints.yaml
+- item: 002 §5.8.3
+  title: Elastic transmission of the simulator (motor states integrated beside pybullet's links)
+  code: rc2_sim.actuators.ElasticTransmission
+  test: tests/unit/test_elastic_joints.py::test_simulator_elastic_joints_integrate_the_reduced_model_exactly

@@ -101,3 +101,49 @@ class DcMotor:
         tau = self.kt * (i_r + gap * self._mean)
         self.current = i_r + gap * self._decay
         return np.asarray(tau, dtype=float), np.asarray(i_r != i_ref)
+
+
+@dataclass
+class ElasticTransmission:
+    """Elastic joints: a torsional spring of stiffness K between each motor (θ, joint side) and its link (q).
+
+    The motor obeys B_m θ̈ + F_m θ̇ + K (θ − q) = τ (002 §5.8.3, eq. (49) with the spring added); the link
+    receives the spring torque K (θ − q). One step (semi-implicit Euler, as the links): the spring torque
+    of the state at the start of the step acts on both sides, then θ̇ and θ advance. This is the
+    integrator of ``rc2_control.elastic.ElasticJointRobot.step``.
+
+    Args:
+        n: number of joints.
+        stiffness: K per joint [N m/rad] (> 0).
+        motor_inertia: B_m per joint, joint side [kg m²] (> 0).
+        motor_damping: F_m per joint [N m s/rad] (>= 0).
+
+    Raises:
+        ValueError: a wrongly sized or non-positive parameter.
+    """
+
+    n: int
+    stiffness: Sequence[float] = (1000.0,)
+    motor_inertia: Sequence[float] = (0.1,)
+    motor_damping: Sequence[float] = (0.0,)
+
+    def __post_init__(self) -> None:
+        self.K: Vec = _per_joint(self.stiffness, self.n, "stiffness")
+        self.B: Vec = _per_joint(self.motor_inertia, self.n, "motor_inertia")
+        self.Fm: Vec = _per_joint(self.motor_damping, self.n, "motor_damping", positive=False)
+        if np.any(self.Fm < 0) or not np.isfinite(np.concatenate([self.K, self.B, self.Fm])).all():
+            raise ValueError("elastic: motor_damping must be >= 0 and every value finite")
+        self.theta: Vec = np.zeros(self.n)
+        self.theta_dot: Vec = np.zeros(self.n)
+
+    def reset(self, q: Vec, qd: Vec, gravity: Vec) -> None:
+        """Motor at the position that holds the link at rest against gravity, K (θ − q) = g(q), moving with it."""
+        self.theta = np.asarray(q + gravity / self.K, dtype=float)
+        self.theta_dot = np.asarray(qd, dtype=float).copy()
+
+    def step(self, tau: Vec, q: Vec, dt: float) -> Vec:
+        """Advance the motors over one step under the motor torque ``tau``; the spring torque on the links."""
+        spring = self.K * (self.theta - q)
+        self.theta_dot = self.theta_dot + dt * (tau - spring - self.Fm * self.theta_dot) / self.B
+        self.theta = self.theta + dt * self.theta_dot
+        return np.asarray(spring, dtype=float)

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from rc2_core.friction import DEFAULT_COULOMB_SMOOTHING, Friction
 from rc2_sim._pybullet import pb
-from rc2_sim.actuators import DcMotor
+from rc2_sim.actuators import DcMotor, ElasticTransmission
 from rc2_sim.camera import PinholeCamera, pose_matrix
 from rc2_sim.contact import (
     Contact,
@@ -251,6 +251,8 @@ class Simulation:
             ``target_bodies[i].set_pose``.
         actuator: DC motors with a current loop between the (clamped) torque and the joints
             (:class:`rc2_sim.actuators.DcMotor`, 003 ch. 5), or None = ideal (the torque acts at once).
+        elastic: elastic joints (:class:`rc2_sim.actuators.ElasticTransmission`): the (motor) torque drives
+            motors that reach the links through springs; None = rigid. Call :meth:`reset` after setting it.
 
     Raises:
         ValueError: a bad argument (message says which and why).
@@ -274,6 +276,7 @@ class Simulation:
     ft_sensor: ForceTorqueSensor | None = None
     targets: Sequence[PlanarTarget] = ()
     actuator: DcMotor | None = None
+    elastic: ElasticTransmission | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.dt) and self.dt > 0):
@@ -342,6 +345,8 @@ class Simulation:
         self.wrenches: dict[str, ExternalWrench] = {}
         if self.actuator is not None and self.actuator.n != self.n:
             raise ValueError(f"actuator: built for {self.actuator.n} joints, the robot has {self.n}")
+        if self.elastic is not None and self.elastic.n != self.n:
+            raise ValueError(f"elastic: built for {self.elastic.n} joints, the robot has {self.n}")
         self.k = 0
         self.reset()
 
@@ -525,6 +530,8 @@ class Simulation:
         self._contacts_k = -1
         if self.actuator is not None:
             self.actuator.reset()
+        if self.elastic is not None:
+            self.elastic.reset(self.q, self.qd, self.gravity_torque(self.q))
 
     @property
     def t(self) -> float:
@@ -656,8 +663,10 @@ class Simulation:
         if self.faults:
             tau = self._apply_faults(tau)
         tau_f = self._zero_n if self._friction_zero else self.friction_torque(self.qd)
+        # elastic joints: the motors take the torque, the links get the spring's (tau stays the motor torque)
+        tau_link = tau if self.elastic is None else self.elastic.step(tau, self.q, self.dt)
         c = self.client
-        pb.setJointMotorControlArray(self.robot, self._idx, pb.TORQUE_CONTROL, forces=(tau + tau_f).tolist(),
+        pb.setJointMotorControlArray(self.robot, self._idx, pb.TORQUE_CONTROL, forces=(tau_link + tau_f).tolist(),
                                      physicsClientId=c)
         scripted = self._apply_wrenches() if self.wrenches else []
         if self._explicit:

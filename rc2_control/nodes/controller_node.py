@@ -219,6 +219,13 @@ class ControllerNode(Node):
         self._wrench_ns = -1
         if self.uses_wrench:
             self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench, rosutil.STATE_QOS)
+        # motor-side laws (elastic joints): each state is answered with the motor state of its own stamp
+        self.motor_side = bool(getattr(self.law, "motor_side", False))
+        self._motor_ns = -1
+        self._theta = np.zeros(self.n)
+        self._theta_dot = np.zeros(self.n)
+        if self.motor_side:
+            self.create_subscription(JointState, "motor_states", self.on_motor_state, rosutil.STATE_QOS)
         # preallocated messages (the per-step path allocates as little as it can)
         self.cmd = JointState()
         self.cmd.name = self.joint_names
@@ -353,6 +360,9 @@ class ControllerNode(Node):
         if self.uses_wrench and 0 <= self._wrench_ns < ns:
             self._unanswered = msg  # its wrench is still on its way: on_wrench answers
             return
+        if self.motor_side and self._motor_ns < ns:
+            self._unanswered = msg  # its motor state is still on its way: on_motor_state answers
+            return
         if (self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and not self._got_reference
                 and self.state == "running"):
             self._unanswered = msg  # answered as soon as a trajectory arrives (on_trajectory)
@@ -379,6 +389,8 @@ class ControllerNode(Node):
             if status:
                 self.diag.update(**status)
         self.diag.tick(t)
+        if self.motor_side and self.active_law is self.law:
+            self.law.set_motor_state(self._theta, self._theta_dot)  # type: ignore[attr-defined]
         try:
             u = self.active_law.step(t, self.q, self.qd, self.ref)
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
@@ -600,6 +612,20 @@ class ControllerNode(Node):
         self.ref.wrench = self._wrench
         pending = self._unanswered
         if pending is not None and rosutil.stamp_ns(pending.header.stamp) <= self._wrench_ns:
+            self._answer_unanswered()
+
+    def on_motor_state(self, msg: JointState) -> None:
+        th = np.asarray(msg.position, dtype=float)
+        thd = np.asarray(msg.velocity, dtype=float)
+        if th.shape != (self.n,) or thd.shape != (self.n,) or not (np.isfinite(th).all() and np.isfinite(thd).all()):
+            self.reject("motor_state", f"motor_states: expected {self.n} finite positions and velocities, got "
+                        f"{len(msg.position)} and {len(msg.velocity)}")
+            return
+        self._theta[:] = th
+        self._theta_dot[:] = thd
+        self._motor_ns = rosutil.stamp_ns(msg.header.stamp)
+        pending = self._unanswered
+        if pending is not None and rosutil.stamp_ns(pending.header.stamp) <= self._motor_ns:
             self._answer_unanswered()
 
     def on_residual(self, msg: JointState) -> None:

@@ -52,7 +52,7 @@ from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
-from rc2_sim.actuators import ACTUATOR_MODELS, DcMotor
+from rc2_sim.actuators import ACTUATOR_MODELS, DcMotor, ElasticTransmission
 from rc2_sim.camera import PinholeCamera
 from rc2_sim.contact import (
     ContactParams,
@@ -151,10 +151,28 @@ def build_actuator(ap: ActuatorParams, n: int) -> DcMotor | None:
     return DcMotor(n, ap.time_constant_s, ap.torque_constant, ap.current_limit)
 
 
+@dataclass(frozen=True)
+class ElasticParams:
+    """Elastic joints (``elastic.*``, 002 §5.8.3): motors reach the links through springs; publishes motor_states."""
+
+    stiffness: tuple[float, ...] = param((), "joint stiffness K per joint [N m/rad] (() = rigid joints)", low=1e-9)
+    motor_inertia: tuple[float, ...] = param((0.1,), "motor inertia B_m = n_r^2 I_m per joint, joint side [kg m^2]",
+                                             low=1e-12)
+    motor_damping: tuple[float, ...] = param((0.0,), "motor viscous friction F_m per joint [N m s/rad]", low=0.0)
+
+
+def build_elastic(ep: ElasticParams, n: int) -> ElasticTransmission | None:
+    """The elastic transmission of ``elastic.*`` for ``n`` joints (None = rigid)."""
+    if not ep.stiffness:
+        return None
+    return ElasticTransmission(n, ep.stiffness, ep.motor_inertia, ep.motor_damping)
+
+
 #: parameter groups of the node: prefix -> dataclass (``obstacle.<name>.`` uses ObstacleParams)
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": SimParams, "velocity_pd.": VelocityPdParams, "disturbance.": DisturbanceParams, "fault.": FaultParams,
     "camera.": CameraParams, "obstacle.<name>.": ObstacleParams, "actuator.": ActuatorParams,
+    "elastic.": ElasticParams,
     "contact.": ContactParams, "contact.surface.<name>.": SurfaceParams, "ft_sensor.": FtSensorParams,
     **MOBILE_PARAMETER_GROUPS,  # a mobile base (rc2_sim.nodes.mobile_sim)
 }
@@ -162,7 +180,8 @@ PARAMETER_GROUPS: dict[str, type[Any]] = {
 
 PER_JOINT_PARAMETERS = ("initial_position", "initial_velocity", "viscous_friction", "coulomb_friction",
                         "velocity_pd.kp", "velocity_pd.kd", "actuator.time_constant_s", "actuator.torque_constant",
-                        "actuator.current_limit")
+                        "actuator.current_limit", "elastic.stiffness", "elastic.motor_inertia",
+                        "elastic.motor_damping")
 
 
 def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
@@ -229,6 +248,7 @@ class SimNode(Node):
         self.fp: FaultParams = rosutil.declare_params(self, FaultParams, "fault.")
         self.cp: CameraParams = rosutil.declare_params(self, CameraParams, "camera.")
         self.ap: ActuatorParams = rosutil.declare_params(self, ActuatorParams, "actuator.")
+        self.ep: ElasticParams = rosutil.declare_params(self, ElasticParams, "elastic.")
         obstacles = []
         for name in self.p.obstacles:
             op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
@@ -265,6 +285,9 @@ class SimNode(Node):
         # contact and force sensing (docs/interaction.md): with every state, stamped like it
         self.ft_pub = (self.create_publisher(WrenchStamped, "ft_sensor/wrench", rosutil.STATE_QOS)
                        if self.ftp.link else None)
+        # elastic joints: the motor side (position θ, velocity θ̇, effort = motor torque), just before each state
+        self.motor_pub = (self.create_publisher(JointState, "motor_states", rosutil.STATE_QOS)
+                          if self.sim.elastic is not None else None)
         self.contact_pub = self.contact_point_pub = None
         if self.ctp.surfaces:
             self.contact_pub = self.create_publisher(WrenchStamped, "ground_truth/contact", rosutil.STATE_QOS)
@@ -356,6 +379,11 @@ class SimNode(Node):
             raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
         try:
             sim.actuator = build_actuator(self.ap, sim.n)  # actuator.*: the current loop lags the torque
+            sim.elastic = build_elastic(self.ep, sim.n)  # elastic.*: springs between motors and links
+            if sim.elastic is not None:
+                if sim.command_mode != "torque":
+                    raise ValueError(f"elastic joints need command_mode torque, not {sim.command_mode}")
+                sim.reset()
             d = self.dp
             if d.link:
                 if len(d.force) != 3 or len(d.point) != 3:
@@ -548,6 +576,14 @@ class SimNode(Node):
     def publish_state(self, effort: np.ndarray) -> None:
         if self.ft_pub is not None or self.contact_pub is not None:
             self.publish_contact()  # before the state: a controller answering it has its wrench
+        if self.motor_pub is not None and self.sim.elastic is not None:
+            m = JointState()  # before the state: a motor-side controller answering it has its motor state
+            m.header.stamp = rosutil.s_to_stamp(self.sim.t)
+            m.name = self.state_msg.name
+            m.position = _darr(self.sim.elastic.theta)
+            m.velocity = _darr(self.sim.elastic.theta_dot)
+            m.effort = _darr(effort)
+            self.motor_pub.publish(m)
         msg = self.state_msg
         msg.header.stamp = rosutil.s_to_stamp(self.sim.t)
         msg.position = _darr(self.sim.q)

@@ -121,3 +121,30 @@ def test_motor_side_pd_with_gravity_compensation_regulates_the_link_and_the_link
     flips_e = sum(len(_zero_crossings(np.where(np.abs(v) > big, v, 0.0) + 0.0)) for v in vel_e.T)
     flips_r = sum(len(_zero_crossings(np.where(np.abs(v) > big, v, 0.0) + 0.0)) for v in vel_r.T)
     assert flips_e >= 4 * max(flips_r, 1), (flips_e, flips_r)  # measured 29 against the rigid arm's few
+
+
+def test_simulator_elastic_joints_integrate_the_reduced_model_exactly() -> None:
+    """rc2_sim's ElasticTransmission over pybullet's links = ElasticJointRobot.step over Pinocchio's (the same
+    semi-implicit Euler): the link and motor trajectories agree to round-off under the motor-side law."""
+    from rc2_core.robots import load_robot_spec
+    from rc2_sim.actuators import ElasticTransmission
+    from rc2_sim.physics import Simulation
+
+    model = RobotModel.from_robot("planar_2r")
+    robot = ElasticJointRobot(model, stiffness=STIFF, motor_inertia=B_M)
+    law = ElasticPdGravity(robot, KP, KD, Q_D)
+    dt, steps = 1e-3, 1500
+    with Simulation(load_robot_spec("planar_2r").urdf_path, dt=dt,
+                    elastic=ElasticTransmission(2, STIFF, B_M)) as sim:
+        el = sim.elastic
+        assert el is not None
+        state = (np.zeros(2), np.zeros(2), el.theta.copy(), el.theta_dot.copy())
+        assert np.allclose(state[2], robot.equilibrium_motor_position(np.zeros(2)), atol=1e-12)
+        for _ in range(steps):
+            tau = np.clip(law.torque(el.theta, el.theta_dot), -sim.effort_limit, sim.effort_limit)
+            res = sim.step(tau)
+            assert np.array_equal(res.effort, tau)  # the effort reported is the motor torque
+            state = robot.step(state, tau, dt)
+        assert np.abs(sim.q - state[0]).max() < 1e-8
+        assert np.abs(el.theta - state[2]).max() < 1e-8
+        assert np.ptp(sim.q) > 0.5

@@ -100,7 +100,7 @@ def test_sim_node_actuator_parameters_are_validated() -> None:
 
     joints = ["joint1", "joint2"]
     validate_parameters({"actuator.time_constant_s": [0.01, 0.02]}, joints)
-    with pytest.raises(ValueError, match="'actuator.torque_constant' has 3 values"):
+    with pytest.raises(ValueError, match=r"'actuator\.torque_constant' has 3 values"):
         validate_parameters({"actuator.torque_constant": [1.0, 2.0, 3.0]}, joints)
     assert build_actuator(ActuatorParams(), 2) is None
     ap = from_flat(ActuatorParams, {"actuator.model": "dc_motor", "actuator.time_constant_s": [0.01, 0.02],
@@ -111,3 +111,18 @@ def test_sim_node_actuator_parameters_are_validated() -> None:
         from_flat(ActuatorParams, {"actuator.time_constant_s": [0.0]}, "actuator.")
     with pytest.raises(ValueError):
         from_flat(ActuatorParams, {"actuator.model": "hydraulic"}, "actuator.")
+
+
+def test_sim_node_elastic_parameters() -> None:
+    """``elastic.*``: no stiffness = rigid joints; per-joint lists of 1 or n values."""
+    from rc2_core.params import from_flat
+    from rc2_sim.nodes.sim_node import ElasticParams, build_elastic, validate_parameters
+
+    assert build_elastic(ElasticParams(), 2) is None
+    el = build_elastic(from_flat(ElasticParams, {"elastic.stiffness": [400.0], "elastic.motor_inertia": [0.5, 0.2]},
+                                 "elastic."), 2)
+    assert el is not None and np.allclose(el.K, [400.0, 400.0]) and np.allclose(el.B, [0.5, 0.2])
+    with pytest.raises(ValueError, match=r"'elastic\.stiffness' has 3 values"):
+        validate_parameters({"elastic.stiffness": [1.0, 2.0, 3.0]}, ["joint1", "joint2"])
+    with pytest.raises(ValueError):
+        from_flat(ElasticParams, {"elastic.motor_inertia": [0.0]}, "elastic.")
