@@ -709,3 +709,8 @@ entries:
   title: Elastic transmission of the simulator (motor states integrated beside pybullet's links)
   code: rc2_sim.actuators.ElasticTransmission
   test: tests/unit/test_elastic_joints.py::test_simulator_elastic_joints_integrate_the_reduced_model_exactly
+- item: 002 §20
+  title: Fault accommodation through the nodes, planar_3r keeps its tip circle with a locked joint2
+  code: rc2_control.laws.accommodation.KinematicFaultTolerant.accommodate
+  test: tests/integration/test_fault_accommodation_scenario.py::test_locked_joint_is_taken_out_and_the_task_goes_on
+  scenario: config/scenarios/planar_3r_fault_accommodation.yaml
