@@ -30,7 +30,7 @@ def test_controller_refuses_a_trial_period_other_than_the_laws() -> None:
     base = {"law": "repetitive_learning", "robot": "planar_2r", "gains.period_s": 1.0, "gains.kd": [30.0, 10.0],
             "gains.kp": [100.0, 50.0]}
     validate_parameters({**base, "trials.period_s": 1.0}, ["joint1", "joint2"])
-    with pytest.raises(ValueError, match="trials.period_s"):
+    with pytest.raises(ValueError, match=r"trials\.period_s"):
         validate_parameters({**base, "trials.period_s": 2.0}, ["joint1", "joint2"])
     # a law without a stored trial (pd_gravity) may run trials of any length
     validate_parameters({"law": "pd_gravity", "robot": "planar_2r", "trials.period_s": 2.0}, ["joint1", "joint2"])
