@@ -19,11 +19,14 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray
@@ -46,6 +49,7 @@ from rc2_core.params import param
 from rc2_core.robots import load_robot_spec
 
 REACTIONS = ("none", "hold", "float", "reflex")
+RESET_WAIT_S = 5.0  # [s, wall] longest wait for the trial reset service to be discovered
 
 
 @dataclass(frozen=True)
@@ -235,6 +239,13 @@ class ControllerNode(Node):
         self.trials = TrialSchedule(self.tp.period_s) if self.tp.period_s > 0 else None
         self._reset_pending = False
         self.reset_client = self.create_client(Trigger, self.tp.reset_service) if self.trials else None
+        self._reset_deadline = 0.0
+        self._reset_t = 0.0
+        self._retry_timer: Any = None
+        if self.trials is not None:  # a steady timer: sim time stands still while a state is unanswered
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self._retry_timer = self.create_timer(0.01, self._retry_reset, clock=steady)
+            self._retry_timer.cancel()
         rosutil.watch_params(self, law_cls.Gains, "gains.", lambda: self.gains, self._apply_gains)
         rosutil.watch_params(self, SetpointParams, "setpoint.", lambda: self.sp, self._apply_setpoint)
         self.log.info(
@@ -435,18 +446,27 @@ class ControllerNode(Node):
 
     def _end_trial(self, msg: JointState, t: float) -> None:
         """The state ``msg`` ends a trial: restart the robot, then answer it (see :meth:`_on_reset_done`)."""
-        assert self.trials is not None and self.reset_client is not None
-        if not self.reset_client.service_is_ready():
-            self.reject("trial_reset", f"trial {self.trials.trial} ended at t = {t:.4f} s but service "
-                        f"{self.reset_client.srv_name} is not available: the next trial starts where this one ended", t)
-            self._finish_trial(t)
-            self._unanswered = None
-            self.on_state(msg)
-            return
         self._reset_pending = True
         self._unanswered = msg
-        future = self.reset_client.call_async(Trigger.Request())
-        future.add_done_callback(lambda f: self._on_reset_done(f, t))  # type: ignore[no-untyped-call]
+        self._reset_deadline = time.monotonic() + RESET_WAIT_S
+        self._reset_t = t
+        self._request_reset(t)
+
+    def _retry_reset(self) -> None:
+        self._retry_timer.cancel()
+        self._request_reset(self._reset_t)
+
+    def _request_reset(self, t: float) -> None:
+        """Call the reset service once it is discovered (a request sent before would be lost), waiting up to
+        RESET_WAIT_S of wall time (a steady timer: sim time stands still while the state is unanswered)."""
+        assert self.trials is not None and self.reset_client is not None
+        if self.reset_client.service_is_ready():
+            future = self.reset_client.call_async(Trigger.Request())
+            future.add_done_callback(lambda f: self._on_reset_done(f, t))  # type: ignore[no-untyped-call]
+        elif time.monotonic() > self._reset_deadline:
+            self._on_reset_done(None, t)
+        else:
+            self._retry_timer.reset()
 
     def _finish_trial(self, t: float) -> None:
         assert self.trials is not None
@@ -462,12 +482,15 @@ class ControllerNode(Node):
         """The robot is back at its initial state from the next state on: the waiting state gets the last
         command again (the step it drives is undone by the reset) and the next state starts a trial."""
         try:
+            if future is None:
+                raise RuntimeError(f"service {self.tp.reset_service} not available within {RESET_WAIT_S:g} s")
             resp = future.result()
             ok, why = bool(resp.success), str(resp.message)
         except Exception as exc:  # the service went away
-            ok, why = False, repr(exc)
+            ok, why = False, str(exc)
         if not ok:
-            self.reject("trial_reset", f"reset at the end of a trial failed: {why}", t)
+            self.reject("trial_reset", f"reset at the end of a trial failed ({why}): the next trial starts where "
+                        "this one ended", t)
         self._finish_trial(t)
         self._reset_pending = False
         msg, self._unanswered = self._unanswered, None
