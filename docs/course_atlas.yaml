@@ -714,3 +714,8 @@ entries:
   code: rc2_control.laws.accommodation.KinematicFaultTolerant.accommodate
   test: tests/integration/test_fault_accommodation_scenario.py::test_locked_joint_is_taken_out_and_the_task_goes_on
   scenario: config/scenarios/planar_3r_fault_accommodation.yaml
+- item: 003 Problem 5.3
+  title: DC motor actuator of the sim node (actuator.*) end to end, recorded effort = current-loop recursion
+  code: rc2_sim.nodes.sim_node.build_actuator
+  test: tests/integration/test_actuator_scenario.py::test_applied_effort_lags_the_command_as_the_current_loop
+  scenario: config/scenarios/planar_2r_pd_gravity.yaml
