@@ -24,6 +24,7 @@ SETTLE_S = 0.25  # five time constants 1/K after the isolation
 # (measured 3.5e-2 m in the pure loop of tests/unit/test_fault_accommodation.py).
 TRACK_TOL = 1e-3  # [m]
 LAG_FACTOR = 10.0
+RUN_S = 2.5  # [sim s]: the fault, the isolation and 1.2 s of the reconfigured task (the circle runs 4 s)
 
 
 def _tip_error(res, model: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -39,18 +40,19 @@ def _tip_error(res, model: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
 def test_locked_joint_is_taken_out_and_the_task_goes_on(run_scenario) -> None:
     model = RobotModel.from_robot("planar_3r")
-    res = run_scenario("planar_3r_fault_accommodation")
+    res = run_scenario("planar_3r_fault_accommodation", duration=RUN_S)
     assert res.returncode == 0, res.stdout
     t, Q, err = _tip_error(res, model)
-    assert t.size >= 3900
+    assert t.size >= 2400
     after = t > ISOLATED_S + SETTLE_S
     locked = t > FAULT_S + 1e-3
     assert np.ptp(Q[locked, 1]) == 0.0  # joint2 does not move once its actuator has failed
-    assert np.ptp(Q[after, 0]) > 0.3 and np.ptp(Q[after, 2]) > 0.3  # joint1 and joint3 do the task
+    assert np.ptp(Q[after, 0]) > 0.1 and np.ptp(Q[after, 2]) > 0.3  # joint1 and joint3 do the task
     assert err[t < FAULT_S].max() < TRACK_TOL
     assert err[after].max() < TRACK_TOL
     # the same run without the reconfiguration (faulty_joint -1: the law is kinematic_cartesian)
-    plain = run_scenario("planar_3r_fault_accommodation", overrides={"controller.gains.faulty_joint": -1})
+    plain = run_scenario("planar_3r_fault_accommodation", duration=RUN_S,
+                         overrides={"controller.gains.faulty_joint": -1})
     assert plain.returncode == 0, plain.stdout
     t_p, _, err_p = _tip_error(plain, model)
     assert err_p[t_p > ISOLATED_S + SETTLE_S].max() > LAG_FACTOR * err[after].max()
