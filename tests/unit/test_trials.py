@@ -34,3 +34,25 @@ def test_controller_refuses_a_trial_period_other_than_the_laws() -> None:
         validate_parameters({**base, "trials.period_s": 2.0}, ["joint1", "joint2"])
     # a law without a stored trial (pd_gravity) may run trials of any length
     validate_parameters({"law": "pd_gravity", "robot": "planar_2r", "trials.period_s": 2.0}, ["joint1", "joint2"])
+
+
+def test_simulation_reset_restores_the_initial_state_exactly_and_repeats_the_same_motion() -> None:
+    """Trials rely on sim/reset (Simulation.reset): q and q̇ come back bit for bit, and the same commands
+    then give the same states bit for bit (pybullet keeps no other state between steps)."""
+    from rc2_core.robots import load_robot_spec
+    from rc2_sim.physics import Simulation
+
+    q0 = (-0.5, 0.8)
+    cmds = [np.array([10.0 * np.sin(0.01 * k), -3.0]) for k in range(300)]
+    with Simulation(load_robot_spec("planar_2r").urdf_path, initial_position=q0, viscous_friction=(0.1,)) as sim:
+        runs = []
+        for _ in range(2):
+            sim.reset()
+            assert np.array_equal(sim.q, np.array(q0)) and np.array_equal(sim.qd, np.zeros(2))
+            Q = []
+            for u in cmds:
+                sim.step(u)
+                Q.append(np.concatenate([sim.q, sim.qd]))
+            runs.append(np.array(Q))
+        assert np.ptp(runs[0][:, 0]) > 0.1
+        assert np.array_equal(runs[0], runs[1])
