@@ -719,3 +719,7 @@ entries:
   code: rc2_sim.nodes.sim_node.build_actuator
   test: tests/integration/test_actuator_scenario.py::test_applied_effort_lags_the_command_as_the_current_loop
   scenario: config/scenarios/planar_2r_pd_gravity.yaml
+- item: 002 §20
+  title: Torque-level fault accommodation, the failed joint floats and the task torque keeps τ_f = 0
+  code: rc2_control.laws.accommodation.floating_joint_torque
+  test: tests/unit/test_fault_accommodation.py::test_floating_joint_gets_no_torque_and_the_task_goes_on

@@ -67,3 +67,47 @@ def test_accommodate_refuses_an_unknown_joint() -> None:
         law.accommodate(3)
     with pytest.raises(ValueError, match="faulty_joint"):
         make_law("kinematic_fault_tolerant", model, LAWS["kinematic_fault_tolerant"].Gains(faulty_joint=5))
+
+
+def _run_torque(faulty_joint: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """planar_3r in a horizontal plane (no gravity), torque mode, a tip circle; joint3's actuator fails."""
+    from rc2_control.trajectory import circle_reference
+
+    model = RobotModel.from_robot("planar_3r").with_gravity((0.0, 0.0, 0.0))
+    x0 = model.fk(Q0)[:3, 3]
+    center = x0 - np.array([0.15, 0.0, 0.0])
+    gains = LAWS["torque_fault_tolerant"].Gains(kp=(100.0,), kd=(20.0,), kd_null=5.0, faulty_joint=faulty_joint,
+                                                 isolation_time_s=T_ISOLATED)
+    law = make_law("torque_fault_tolerant", model, gains)
+    ref = Reference(3)
+    ref.x = np.zeros(3)
+    n = round(T_RUN / DT)
+    T, E, Q, U = np.zeros(n), np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3))
+    with Simulation(load_robot_spec("planar_3r").urdf_path, dt=DT, gravity=(0.0, 0.0, 0.0),
+                    initial_position=tuple(Q0)) as sim:
+        sim.add_fault(ActuatorFault(2, "total", T_FAULT))
+        for k in range(n):
+            circle_reference(sim.t, center, 0.15, 2.0, "xz", ref.x, ref.xd, ref.xdd)
+            u = law.step(sim.t, sim.q, sim.qd, ref)
+            T[k], Q[k], U[k] = sim.t, sim.q, u
+            E[k] = float(np.linalg.norm(model.fk(sim.q)[:3, 3] - ref.x))
+            sim.step(u)
+    return T, E, Q, U
+
+
+T_FAULT, T_ISOLATED, T_RUN = 0.5, 0.55, 1.5
+# After the isolation the task torque is exact through the floating joint (A_r square): the error left is the
+# decaying start transient of the circle (a velocity step at t = 0, 1.7e-2 m) and of the 50 ms without
+# accommodation: measured 3.9e-4 m from 0.3 s after the isolation; torque_lq, which still counts on joint3's
+# torque, loses its share of the task (measured 0.13 m).
+FLOAT_TOL = 2e-3  # [m]
+
+
+def test_floating_joint_gets_no_torque_and_the_task_goes_on() -> None:
+    T, E_acc, Q, U = _run_torque(faulty_joint=2)
+    _, E_plain, _, _ = _run_torque(faulty_joint=-1)
+    after = T > T_ISOLATED + 0.3  # the 50 ms of wrong torque decays with K_d = 20 (~6 time constants)
+    assert np.all(U[T >= T_ISOLATED, 2] == 0.0)  # the law no longer commands the failed actuator
+    assert np.ptp(Q[after, 2]) > 0.05  # joint3 floats (it is moved by the dynamics, not locked)
+    assert E_acc[after].max() < FLOAT_TOL, E_acc[after].max()
+    assert E_plain[after].max() > LAG_FACTOR * E_acc[after].max(), (E_plain[after].max(), E_acc[after].max())
