@@ -723,3 +723,8 @@ entries:
   title: Torque-level fault accommodation, the failed joint floats and the task torque keeps τ_f = 0
   code: rc2_control.laws.accommodation.floating_joint_torque
   test: tests/unit/test_fault_accommodation.py::test_floating_joint_gets_no_torque_and_the_task_goes_on
+- item: 002 eq. (49)
+  title: The elastic planar_2r in the robot description (stiffness, rotor inertia, gear ratio → B_m)
+  code: rc2_sim.actuators.elastic_from_description
+  test: tests/unit/test_elastic_joints.py::test_robot_description_of_the_elastic_variant
+  scenario: config/scenarios/planar_2r_elastic_joints.yaml

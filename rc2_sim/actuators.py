@@ -147,3 +147,22 @@ class ElasticTransmission:
         self.theta_dot = self.theta_dot + dt * (tau - spring - self.Fm * self.theta_dot) / self.B
         self.theta = self.theta + dt * self.theta_dot
         return np.asarray(spring, dtype=float)
+
+
+def elastic_from_description(block: object, n: int) -> ElasticTransmission:
+    """The elastic transmission of a robot description's ``elastic:`` block (config/robots/*.yaml):
+    ``stiffness``, ``rotor_inertia`` and ``gear_ratio`` (B_m = n_r² I_m, 002 eq. (49)), ``motor_damping``.
+
+    Raises:
+        ValueError: a missing key or a bad value (says which).
+    """
+    if not isinstance(block, dict):
+        raise ValueError(f"robot description: 'elastic' must be a mapping, got {block!r}")
+    try:
+        i_m = _per_joint(block["rotor_inertia"], n, "rotor_inertia")
+        n_r = _per_joint(block["gear_ratio"], n, "gear_ratio")
+        return ElasticTransmission(n, tuple(block["stiffness"]), tuple(n_r**2 * i_m),
+                                   tuple(block.get("motor_damping", (0.0,))))
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f"robot description: 'elastic' needs stiffness, rotor_inertia and gear_ratio lists "
+                         f"({exc!r})") from exc

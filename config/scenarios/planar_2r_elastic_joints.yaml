@@ -4,7 +4,7 @@ description: |
   this case, PD on the motor side with gravity compensation: theta_d = q_d + K^-1 g(q_d),
   tau = Kp (theta_d - theta) - Kd theta_dot + g(q_d), from the motor states alone. The link reaches q_d
   but rings against the springs on the way, which the rigid model (M + B_m) under the same gains does not.
-robot: planar_2r
+robot: planar_2r_elastic   # config/robots/planar_2r_elastic.yaml: planar_2r.urdf + its elastic: block
 duration: 3.0
 record: [/joint_states, /joint_commands, motor_states, controller/reference]
 nodes:
@@ -15,12 +15,11 @@ nodes:
       lockstep_timeout_s: 10.0   # wall; a loaded machine must not turn into a different experiment
       initial_position: [0.0, 0.0]
       viscous_friction: [0.0, 0.0]
-      elastic: {stiffness: [400.0, 400.0], motor_inertia: [0.5, 0.2], motor_damping: [0.0, 0.0]}
     required: true
   - module: controller
     name: controller
     parameters:
       law: elastic_pd_gravity
-      gains: {kp: [200.0, 200.0], kd: [30.0, 15.0], stiffness: [400.0, 400.0]}
+      gains: {kp: [200.0, 200.0], kd: [30.0, 15.0]}   # stiffness: the robot description's
       setpoint: {position: [0.8, -0.5]}
     required: true

@@ -52,7 +52,7 @@ from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
-from rc2_sim.actuators import ACTUATOR_MODELS, DcMotor, ElasticTransmission
+from rc2_sim.actuators import ACTUATOR_MODELS, DcMotor, ElasticTransmission, elastic_from_description
 from rc2_sim.camera import PinholeCamera
 from rc2_sim.contact import (
     ContactParams,
@@ -155,7 +155,8 @@ def build_actuator(ap: ActuatorParams, n: int) -> DcMotor | None:
 class ElasticParams:
     """Elastic joints (``elastic.*``, 002 §5.8.3): motors reach the links through springs; publishes motor_states."""
 
-    stiffness: tuple[float, ...] = param((), "joint stiffness K per joint [N m/rad] (() = rigid joints)", low=1e-9)
+    stiffness: tuple[float, ...] = param((), "joint stiffness K per joint [N m/rad] (() = the robot description's "
+                                         "elastic: block, or rigid joints)", low=1e-9)
     motor_inertia: tuple[float, ...] = param((0.1,), "motor inertia B_m = n_r^2 I_m per joint, joint side [kg m^2]",
                                              low=1e-12)
     motor_damping: tuple[float, ...] = param((0.0,), "motor viscous friction F_m per joint [N m s/rad]", low=0.0)
@@ -380,6 +381,8 @@ class SimNode(Node):
         try:
             sim.actuator = build_actuator(self.ap, sim.n)  # actuator.*: the current loop lags the torque
             sim.elastic = build_elastic(self.ep, sim.n)  # elastic.*: springs between motors and links
+            if sim.elastic is None and spec is not None and "elastic" in spec.extra:
+                sim.elastic = elastic_from_description(spec.extra["elastic"], sim.n)
             if sim.elastic is not None:
                 if sim.command_mode != "torque":
                     raise ValueError(f"elastic joints need command_mode torque, not {sim.command_mode}")

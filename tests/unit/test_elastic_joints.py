@@ -148,3 +148,25 @@ def test_simulator_elastic_joints_integrate_the_reduced_model_exactly() -> None:
         assert np.abs(sim.q - state[0]).max() < 1e-8
         assert np.abs(el.theta - state[2]).max() < 1e-8
         assert np.ptp(sim.q) > 0.5
+
+
+def test_robot_description_of_the_elastic_variant() -> None:
+    """config/robots/planar_2r_elastic.yaml: planar_2r's links with an elastic: block; B_m = n_r² I_m (002 eq.
+    (49)) = (0.5, 0.2) kg m²; the law takes K from it, and on a rigid robot it is PD + g(q_d) (K = ∞)."""
+    from rc2_control.laws import Reference, make_law
+    from rc2_core.robots import load_robot_spec
+    from rc2_sim.actuators import elastic_from_description
+
+    spec = load_robot_spec("planar_2r_elastic")
+    el = elastic_from_description(spec.extra["elastic"], 2)
+    assert np.allclose(el.K, STIFF) and np.allclose(el.B, B_M)
+    with pytest.raises(ValueError, match="needs stiffness"):
+        elastic_from_description({"stiffness": [1.0]}, 2)
+    law = make_law("elastic_pd_gravity", RobotModel.from_robot("planar_2r_elastic"))
+    assert np.allclose(law.K, STIFF) and law.margin > 0
+    rigid = make_law("elastic_pd_gravity", RobotModel.from_robot("planar_2r"))
+    assert np.all(np.isinf(rigid.K))
+    model = RobotModel.from_robot("planar_2r")
+    q, qd = np.array([0.1, 0.2]), np.array([0.3, -0.1])
+    tau = rigid.step(0.0, q, qd, Reference.hold(Q_D))
+    assert np.allclose(tau, 200.0 * (Q_D - q) - 30.0 * qd + model.gravity(Q_D))
