@@ -802,3 +802,61 @@ entries:
   code: rc2_control.laws.pose.PoseClik
   test: tests/unit/test_redundancy_iiwa7.py::test_sns_meets_the_velocity_limits_and_scales_the_pose_task_only_when_needed
   scenario: config/scenarios/iiwa7_sns.yaml
+- item: 002 §13.5
+  title: Repetitive trials restarted at the initial state (controller trials.* calls sim/reset between trials)
+  code: rc2_control.laws.learning.TrialSchedule
+  test: tests/integration/test_repetitive_learning_scenario.py::test_error_shrinks_trial_by_trial_with_exact_restarts
+  scenario: config/scenarios/planar_2r_repetitive_learning.yaml
+- item: 002 eqs. (94)-(99)
+  title: Repetitive learning control through the nodes, error shrinking trial by trial as eq. (95) predicts
+  code: rc2_control.laws.learning.RepetitiveLearning.end_trial
+  test: tests/integration/test_repetitive_learning_scenario.py::test_error_shrinks_trial_by_trial_with_exact_restarts
+  scenario: config/scenarios/planar_2r_repetitive_learning.yaml
+- item: 003 Problem 5.3
+  title: DC servomotor behind a current loop (time constant, torque constant, current limit) as a simulator actuator
+  code: rc2_sim.actuators.DcMotor
+  test: tests/unit/test_sim_actuators.py::test_step_response_is_the_first_order_closed_form
+- item: 002 eq. (49)
+  title: Motor inertia seen on the joint side, B_m = n_r² I_m, and the rigid model (M + B_m) q̈ + n = τ
+  code: rc2_control.elastic.reflected_motor_inertia
+  test: tests/unit/test_elastic_joints.py::test_stiff_joints_tend_to_the_rigid_model_with_motor_inertia
+- item: 002 §5.8.3
+  title: Elastic joints (spring between motor and link), reduced model and its link-motor oscillation
+  code: rc2_control.elastic.ElasticJointRobot
+  test: tests/unit/test_elastic_joints.py::test_free_link_motor_oscillation_has_the_two_mass_spring_period_and_keeps_momentum
+- item: 002 §5.8.3
+  title: Motor-side PD with gravity compensation for elastic joints, θ_d = q_d + K⁻¹ g(q_d)
+  code: rc2_control.elastic.ElasticPdGravity
+  test: tests/unit/test_elastic_joints.py::test_motor_side_pd_with_gravity_compensation_regulates_the_link_and_the_link_oscillates
+- item: 002 §20
+  title: Fault accommodation, a locked joint taken out of the Jacobian of a redundant arm
+  code: rc2_control.laws.accommodation.KinematicFaultTolerant
+  test: tests/unit/test_fault_accommodation.py::test_locked_joint_is_dropped_and_the_redundant_arm_keeps_its_task
+- item: 002 §5.8.3
+  title: Elastic joints in the simulator with motor-side PD + gravity compensation; link ringing against the rigid model
+  code: rc2_control.laws.elastic.ElasticPdGravityLaw
+  test: tests/integration/test_elastic_joints_scenario.py::test_elastic_link_reaches_the_set_point_and_rings_unlike_the_rigid_model
+  scenario: config/scenarios/planar_2r_elastic_joints.yaml
+- item: 002 §5.8.3
+  title: Elastic transmission of the simulator (motor states integrated beside pybullet's links)
+  code: rc2_sim.actuators.ElasticTransmission
+  test: tests/unit/test_elastic_joints.py::test_simulator_elastic_joints_integrate_the_reduced_model_exactly
+- item: 002 §20
+  title: Fault accommodation through the nodes, planar_3r keeps its tip circle with a locked joint2
+  code: rc2_control.laws.accommodation.KinematicFaultTolerant.accommodate
+  test: tests/integration/test_fault_accommodation_scenario.py::test_locked_joint_is_taken_out_and_the_task_goes_on
+  scenario: config/scenarios/planar_3r_fault_accommodation.yaml
+- item: 003 Problem 5.3
+  title: DC motor actuator of the sim node (actuator.*) end to end, recorded effort = current-loop recursion
+  code: rc2_sim.nodes.sim_node.build_actuator
+  test: tests/integration/test_actuator_scenario.py::test_applied_effort_lags_the_command_as_the_current_loop
+  scenario: config/scenarios/planar_2r_pd_gravity.yaml
+- item: 002 §20
+  title: Torque-level fault accommodation, the failed joint floats and the task torque keeps τ_f = 0
+  code: rc2_control.laws.accommodation.floating_joint_torque
+  test: tests/unit/test_fault_accommodation.py::test_floating_joint_gets_no_torque_and_the_task_goes_on
+- item: 002 eq. (49)
+  title: The elastic planar_2r in the robot description (stiffness, rotor inertia, gear ratio → B_m)
+  code: rc2_sim.actuators.elastic_from_description
+  test: tests/unit/test_elastic_joints.py::test_robot_description_of_the_elastic_variant
+  scenario: config/scenarios/planar_2r_elastic_joints.yaml

@@ -52,6 +52,7 @@ from rc2_core import rosutil
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
+from rc2_sim.actuators import ACTUATOR_MODELS, DcMotor, ElasticTransmission, elastic_from_description
 from rc2_sim.camera import PinholeCamera
 from rc2_sim.contact import (
     ContactParams,
@@ -126,17 +127,62 @@ class CameraParams:
     depth: bool = param(False, "also publish camera/depth/image_raw (32FC1, metres)")
 
 
+@dataclass(frozen=True)
+class ActuatorParams:
+    """Actuator dynamics (``actuator.*``): DC motors behind a current loop, 003 ch. 5 (rc2_sim.actuators)."""
+
+    model: str = param("ideal", "ideal (the torque acts at once) | dc_motor (first-order current loop)",
+                       choices=ACTUATOR_MODELS)
+    time_constant_s: tuple[float, ...] = param((0.005,), "dc_motor: current-loop time constant per joint [s]",
+                                               low=1e-9)
+    torque_constant: tuple[float, ...] = param((1.0,), "dc_motor: joint-side torque constant per joint "
+                                               "(gear ratio included) [N m/A]", low=1e-12)
+    current_limit: tuple[float, ...] = param((1e9,), "dc_motor: current limit per joint [A]", low=1e-12)
+
+
+def build_actuator(ap: ActuatorParams, n: int) -> DcMotor | None:
+    """The actuator of ``actuator.*`` for ``n`` joints (None = ideal).
+
+    Raises:
+        ValueError: a parameter with neither 1 nor n values, or not positive.
+    """
+    if ap.model == "ideal":
+        return None
+    return DcMotor(n, ap.time_constant_s, ap.torque_constant, ap.current_limit)
+
+
+@dataclass(frozen=True)
+class ElasticParams:
+    """Elastic joints (``elastic.*``, 002 §5.8.3): motors reach the links through springs; publishes motor_states."""
+
+    stiffness: tuple[float, ...] = param((), "joint stiffness K per joint [N m/rad] (() = the robot description's "
+                                         "elastic: block, or rigid joints)", low=1e-9)
+    motor_inertia: tuple[float, ...] = param((0.1,), "motor inertia B_m = n_r^2 I_m per joint, joint side [kg m^2]",
+                                             low=1e-12)
+    motor_damping: tuple[float, ...] = param((0.0,), "motor viscous friction F_m per joint [N m s/rad]", low=0.0)
+
+
+def build_elastic(ep: ElasticParams, n: int) -> ElasticTransmission | None:
+    """The elastic transmission of ``elastic.*`` for ``n`` joints (None = rigid)."""
+    if not ep.stiffness:
+        return None
+    return ElasticTransmission(n, ep.stiffness, ep.motor_inertia, ep.motor_damping)
+
+
 #: parameter groups of the node: prefix -> dataclass (``obstacle.<name>.`` uses ObstacleParams)
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": SimParams, "velocity_pd.": VelocityPdParams, "disturbance.": DisturbanceParams, "fault.": FaultParams,
-    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams,
+    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams, "actuator.": ActuatorParams,
+    "elastic.": ElasticParams,
     "contact.": ContactParams, "contact.surface.<name>.": SurfaceParams, "ft_sensor.": FtSensorParams,
     **MOBILE_PARAMETER_GROUPS,  # a mobile base (rc2_sim.nodes.mobile_sim)
 }
 
 
 PER_JOINT_PARAMETERS = ("initial_position", "initial_velocity", "viscous_friction", "coulomb_friction",
-                        "velocity_pd.kp", "velocity_pd.kd")
+                        "velocity_pd.kp", "velocity_pd.kd", "actuator.time_constant_s", "actuator.torque_constant",
+                        "actuator.current_limit", "elastic.stiffness", "elastic.motor_inertia",
+                        "elastic.motor_damping")
 
 
 def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
@@ -202,6 +248,8 @@ class SimNode(Node):
         self.dp: DisturbanceParams = rosutil.declare_params(self, DisturbanceParams, "disturbance.")
         self.fp: FaultParams = rosutil.declare_params(self, FaultParams, "fault.")
         self.cp: CameraParams = rosutil.declare_params(self, CameraParams, "camera.")
+        self.ap: ActuatorParams = rosutil.declare_params(self, ActuatorParams, "actuator.")
+        self.ep: ElasticParams = rosutil.declare_params(self, ElasticParams, "elastic.")
         obstacles = []
         for name in self.p.obstacles:
             op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
@@ -241,6 +289,9 @@ class SimNode(Node):
         # contact and force sensing (docs/interaction.md): with every state, stamped like it
         self.ft_pub = (self.create_publisher(WrenchStamped, "ft_sensor/wrench", rosutil.RECORDED_STREAM_QOS)
                        if self.ftp.link else None)
+        # elastic joints: the motor side (position θ, velocity θ̇, effort = motor torque), just before each state
+        self.motor_pub = (self.create_publisher(JointState, "motor_states", rosutil.STATE_QOS)
+                          if self.sim.elastic is not None else None)
         self.contact_pub = self.contact_point_pub = None
         if self.ctp.surfaces:
             self.contact_pub = self.create_publisher(WrenchStamped, "ground_truth/contact",
@@ -332,6 +383,14 @@ class SimNode(Node):
         except ValueError as exc:
             raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
         try:
+            sim.actuator = build_actuator(self.ap, sim.n)  # actuator.*: the current loop lags the torque
+            sim.elastic = build_elastic(self.ep, sim.n)  # elastic.*: springs between motors and links
+            if sim.elastic is None and spec is not None and "elastic" in spec.extra:
+                sim.elastic = elastic_from_description(spec.extra["elastic"], sim.n)
+            if sim.elastic is not None:
+                if sim.command_mode != "torque":
+                    raise ValueError(f"elastic joints need command_mode torque, not {sim.command_mode}")
+                sim.reset()
             d = self.dp
             if d.link:
                 if len(d.force) != 3 or len(d.point) != 3:
@@ -524,6 +583,14 @@ class SimNode(Node):
     def publish_state(self, effort: np.ndarray) -> None:
         if self.ft_pub is not None or self.contact_pub is not None:
             self.publish_contact()  # before the state: a controller answering it has its wrench
+        if self.motor_pub is not None and self.sim.elastic is not None:
+            m = JointState()  # before the state: a motor-side controller answering it has its motor state
+            m.header.stamp = rosutil.s_to_stamp(self.sim.t)
+            m.name = self.state_msg.name
+            m.position = _darr(self.sim.elastic.theta)
+            m.velocity = _darr(self.sim.elastic.theta_dot)
+            m.effort = _darr(effort)
+            self.motor_pub.publish(m)
         msg = self.state_msg
         msg.header.stamp = rosutil.s_to_stamp(self.sim.t)
         msg.position = _darr(self.sim.q)
