@@ -90,8 +90,13 @@ def link_transforms(model: Any, root: str, links: list[str], q: np.ndarray) -> d
 
 
 def add_tf(bag_path: str | Path, robot: str, output: str | Path | None = None,
-           joint_states: str = "/joint_states") -> Path:
-    """Write the bag with /tf, /tf_static and /robot_description; returns the bag directory written."""
+           joint_states: str = "/joint_states",
+           static_frames: list[tuple[str, str, np.ndarray]] | None = None) -> Path:
+    """Write the bag with /tf, /tf_static and /robot_description; returns the bag directory written.
+
+    ``static_frames``: further ``(parent, child, T_parent_child)`` written into ``/tf_static`` (the
+    camera's optical frame, for one); ``rc2 launch --record`` passes the simulator's camera.
+    """
     from rc2_control.model import RobotModel
 
     src = Path(bag_path)
@@ -112,7 +117,7 @@ def add_tf(bag_path: str | Path, robot: str, output: str | Path | None = None,
         shutil.rmtree(tmp_parent, ignore_errors=True)  # left by an add-tf that was killed
         tmp_parent.mkdir()
     try:
-        _rewrite(src, dst, model, urdf_text, root, links, joint_states)
+        _rewrite(src, dst, model, urdf_text, root, links, joint_states, static_frames or [])
     except BaseException:
         shutil.rmtree(tmp_parent if output is None else dst, ignore_errors=True)
         raise
@@ -127,13 +132,13 @@ def add_tf(bag_path: str | Path, robot: str, output: str | Path | None = None,
 
 
 def _rewrite(src: Path, dst: Path, model: Any, urdf_text: str, root: str, links: list[str],
-             joint_states: str) -> None:
+             joint_states: str, static_frames: list[tuple[str, str, np.ndarray]]) -> None:
     store = typestore()
     TFMessage = store.types["tf2_msgs/msg/TFMessage"]
     String = store.types["std_msgs/msg/String"]
     with open_bag(src) as bag:
         reader = bag._reader
-        js = bag.joint_states(joint_states)
+        js = bag.joint_states(joint_states, repeats=True)  # one /tf per message, repetitions too
         plugin = StoragePlugin.MCAP if bag.storage_id == "mcap" else StoragePlugin.SQLITE3
         writer = JazzyWriter(dst, version=METADATA_VERSION, storage_plugin=plugin)
         writer.open()
@@ -152,7 +157,9 @@ def _rewrite(src: Path, dst: Path, model: Any, urdf_text: str, root: str, links:
             t0 = bag.start_ns
             sec0, nsec0 = divmod(int(js.stamp_ns[0]) if len(js) else 0, 1_000_000_000)
             writer.write(c_desc, t0, store.serialize_cdr(String(data=urdf_text), "std_msgs/msg/String"))
-            static = TFMessage(transforms=[_transform(store, WORLD_FRAME, root, np.eye(4), sec0, nsec0)])
+            static = TFMessage(transforms=[_transform(store, WORLD_FRAME, root, np.eye(4), sec0, nsec0)]
+                               + [_transform(store, parent, child, np.asarray(T, dtype=float), sec0, nsec0)
+                                  for parent, child, T in static_frames])
             writer.write(c_static, t0, store.serialize_cdr(static, "tf2_msgs/msg/TFMessage"))
             # the original messages, with one /tf after each joint state (same receive time)
             tf_at = iter(range(len(js)))

@@ -19,6 +19,7 @@ import argparse
 import fcntl
 import functools
 import importlib
+import math
 import os
 import random
 import shutil
@@ -58,6 +59,7 @@ PROGRESS_EVERY_WALL_S = 2.0
 POLL_S = 0.02
 GRAPH_GRACE_S = 20.0  # wall s: end at the duration even if some node was never discovered
 RECORDER_COMPLETE_TIMEOUT_S = 15.0  # wall s: at most this long for the recorder to report the last steps
+CAMERA_FRAME = "camera_optical"  # the frame_id of the simulator's camera/image_raw
 RUN_DIR_PREFIX = "rc2-launch-"  # temporary run directories: rc2-launch-PID-XXXX
 
 
@@ -120,6 +122,39 @@ class SimPlan:
     rate_hz: float
     final_k: int
     lockstep: bool
+
+
+@dataclass
+class TfPlan:
+    """What ``rc2 launch --record`` adds to the finished bag for Foxglove's 3-D panel (rc2_bringup.bag_tf)."""
+
+    robot: str
+    state_topic: str
+    camera: tuple[str, list[float], list[float]] | None  # (parent link or "world", xyz, rpy) of the optical frame
+
+
+def _nested_param(params: dict[str, Any], key: str, default: Any) -> Any:
+    """``params["camera"]["link"]`` or ``params["camera.link"]``, whichever the scenario used."""
+    if key in params:
+        return params[key]
+    node: Any = params
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return default
+        node = node[part]
+    return node
+
+
+def tf_plan(params: dict[str, Any], robot: str, state_topic: str) -> TfPlan | None:
+    """The frames of one simulator's robot, or None for a mobile robot (its base pose is not in the joint states)."""
+    if _is_mobile(robot):
+        return None
+    camera = None
+    if _nested_param(params, "camera.enabled", False):  # defaults as rc2_sim.nodes.sim_node.CameraParams
+        camera = (str(_nested_param(params, "camera.link", "")) or "world",
+                  [float(v) for v in _nested_param(params, "camera.xyz", (0.0, -3.0, 0.0))],
+                  [float(v) for v in _nested_param(params, "camera.rpy", (-math.pi / 2, 0.0, 0.0))])
+    return TfPlan(robot=robot, state_topic=state_topic, camera=camera)
 
 
 # --- ROS_DOMAIN_ID pool ---------------------------------------------------------------------------
@@ -265,7 +300,7 @@ class Managed:
 
 class Launcher:
     def __init__(self, scenario: Scenario, bag_dir: Path | None, sink: procs.OutputSink,
-                 wall_timeout_s: float | None = None, cwd: str | None = None) -> None:
+                 wall_timeout_s: float | None = None, cwd: str | None = None, add_tf: bool = True) -> None:
         self.sc = scenario
         self.bag_dir = bag_dir
         self.sink = sink
@@ -283,6 +318,8 @@ class Launcher:
         self.t_end: float | None = None  # sim time of the run's last step (None: no simulator, /clock >= duration)
         self.rtf = ""  # real-time factor text for the summary line
         self.counts: list[TopicCount] = []
+        self.tf: TfPlan | None = None  # the robot whose frames the finished bag gets
+        self.add_tf = add_tf
 
     def log(self, text: str) -> None:
         self.sink.line(PREFIX, text)
@@ -344,6 +381,8 @@ class Launcher:
                 clock_topic=clock if clock.startswith("/") else resolve_topic(clock, ns, {}),
                 rate_hz=rate, final_k=final_step(float(params["max_time_s"]), rate),
                 lockstep=bool(params.get("lockstep", True))))
+            if records and self.tf is None and not ns and self.sc.records_topic(state_topic):
+                self.tf = tf_plan(params, str(params.get("robot", self.sc.robot)), state_topic)
         if self.sims:
             self.t_end = max(sp.final_k / sp.rate_hz for sp in self.sims)
         if records:
@@ -668,6 +707,7 @@ class Launcher:
             if (self.bag_dir / "metadata.yaml").is_file():
                 counts = self._check_bag(completed=status == 0)
                 self.log(f"bag: {self.bag_dir}" + (f": {counts}" if counts else ""))
+                self._add_tf()
             elif self.bag_dir.exists():
                 self.failures.append(f"bag {self.bag_dir} was not finalised (no metadata.yaml; "
                                      f"try rc2 bag reindex {self.bag_dir})")
@@ -716,6 +756,37 @@ class Launcher:
             self.failures.append(f"bag {self.bag_dir} cannot be read: {exc}")
         return "; ".join(parts)
 
+    def _add_tf(self) -> None:
+        """Give the finished bag /tf, /tf_static and /robot_description (rc2_bringup.bag_tf), so that it
+        opens in Foxglove with the robot in 3-D. The bag stays as it was if that fails (a warning)."""
+        if not self.add_tf or self.tf is None or self.bag_dir is None:
+            return
+        from rc2_bringup.bag_tf import NEW_TOPICS, add_tf
+        from rc2_bringup.bagio import open_bag
+
+        t0 = time.monotonic()
+        try:
+            with open_bag(self.bag_dir) as bag:
+                present = [t for t in NEW_TOPICS if t in bag.topics]
+                if present or self.tf.state_topic not in bag.topics:
+                    self.log(f"no frames added: the bag {'has ' + ', '.join(present) if present else 'lacks '}"
+                             f"{'' if present else self.tf.state_topic}")
+                    return
+            frames = []
+            if self.tf.camera is not None:
+                import numpy as np
+
+                from rc2_sim.camera import pose_matrix
+
+                parent, xyz, rpy = self.tf.camera
+                frames.append((parent, CAMERA_FRAME, pose_matrix(np.asarray(xyz), np.asarray(rpy))))
+            add_tf(self.bag_dir, self.tf.robot, joint_states=self.tf.state_topic, static_frames=frames)
+        except Exception as exc:  # the bag as recorded stays valid whatever went wrong here
+            self.log(f"warning: could not add /tf, /tf_static, /robot_description to the bag: {exc}")
+            return
+        self.log(f"bag: added /tf, /tf_static, /robot_description ({self.tf.robot} from {self.tf.state_topic}, "
+                 f"{time.monotonic() - t0:.2f} s)")
+
     def _save_run_files(self) -> None:
         """Keep the resolved scenario and the parameter files beside the bag (``BAG/launch/``)."""
         if self.bag_dir is None or not self.bag_dir.is_dir():
@@ -756,6 +827,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--record", metavar="DIR", default=None,
                     help="bag directory (must not exist; default out/runs/SCENARIO-TIME)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag")
+    ap.add_argument("--no-tf", action="store_true",
+                    help="do not add /tf, /tf_static, /robot_description to the finished bag")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",
                     help="override a node parameter (value parsed as YAML); repeatable")
     ap.add_argument("--wall-timeout", type=float, default=None, metavar="S",
@@ -774,7 +847,7 @@ def main(argv: list[str] | None = None) -> int:
         if not args.no_record and sc.record is not None:
             bag_dir = Path(args.record) if args.record else default_record_dir(sc)
             bag_dir = bag_dir.absolute()  # created by the run, once every check has passed
-        launcher = Launcher(sc, bag_dir, sink, wall_timeout_s=args.wall_timeout)
+        launcher = Launcher(sc, bag_dir, sink, wall_timeout_s=args.wall_timeout, add_tf=not args.no_tf)
     except ScenarioError as exc:
         sys.stderr.write(f"rc2 launch: error: {exc}\n")
         return 2
