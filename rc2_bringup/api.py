@@ -71,6 +71,30 @@ class TopicReader:
         values = self._bag.series(self.topic, path).values
         return values[:, 0] if values.ndim == 2 and values.shape[1] == 1 else values
 
+    def dataframe(self, fields: list[str] | None = None, x: str = "auto") -> Any:
+        """The topic as a pandas DataFrame: one row per message, one column per number.
+
+        Columns are the labels of :meth:`rc2_bringup.bagio.Bag.series` (``position[joint1]``,
+        ``pose.position.x``, ``position[0]``); the index ``t`` is the header stamp [s] (or, without a
+        header or with ``x="receive"``, the receive time since the bag's start). ``fields``: field
+        paths (default: ``position``, ``velocity``, ``effort`` of a JointState; every numeric
+        top-level field but the header otherwise). Built from the NumPy arrays of this reader.
+        """
+        import pandas as pd
+
+        bag, topic = self._bag, self.topic
+        if fields is None:
+            fields = ["position", "velocity", "effort"] if self._js is not None else _numeric_fields(bag, topic)
+        columns: dict[str, np.ndarray] = {}
+        t: np.ndarray | None = None
+        for path in fields:
+            ser = bag.series(topic, path, x=x)
+            t = ser.t if t is None else t
+            for j, label in enumerate(ser.labels):
+                columns[label] = ser.values[:, j]
+        index = pd.Index(t if t is not None else np.zeros(0), name="t")
+        return pd.DataFrame(columns, index=index)
+
     @property
     def t(self) -> np.ndarray:
         if self._js is not None:
@@ -88,6 +112,25 @@ class TopicReader:
         if self._js is not None and hasattr(self._js, name):
             return getattr(self._js, name)
         return self.field(name)
+
+
+def _numeric_fields(bag: Bag, topic: str) -> list[str]:
+    """The top-level fields of a topic's messages that flatten to numbers (the header left out)."""
+    from rc2_bringup.bagio import BagError
+
+    msgs = bag.messages(topic)
+    if not msgs:
+        return []
+    out = []
+    for name in msgs[0][1].__dataclass_fields__:
+        if name.startswith("_") or name == "header":
+            continue
+        try:
+            bag.series(topic, name)
+        except BagError:
+            continue  # strings, empty arrays of messages
+        out.append(str(name))
+    return out
 
 
 def _first_numeric_field(bag: Bag, topic: str) -> str:

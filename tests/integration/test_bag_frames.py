@@ -107,8 +107,10 @@ def test_the_documented_dataframe_example(run: api.Run) -> None:
     js = run.bag["/joint_states"]
     # oracle: the NumPy reader (itself checked against rosbags' generic decoding in test_api.py)
     assert len(df) == len(js)
-    assert np.array_equal(df["position.joint1"].to_numpy(), js.position[:, js.names.index("joint1")])
-    assert np.array_equal(df["effort.joint2"].to_numpy(), js.effort[:, js.names.index("joint2")])
+    assert np.array_equal(df["position[joint1]"].to_numpy(), js.position[:, js.names.index("joint1")])
+    assert np.array_equal(df["effort[joint2]"].to_numpy(), js.effort[:, js.names.index("joint2")])
     assert np.allclose(df.index.to_numpy(), js.t, rtol=0, atol=1e-9)
     ref = scope["ref"]
     assert np.array_equal(ref.to_numpy(), run.bag["controller/reference"].field("position"))
+    # every state of a lockstep run has its reference: the error is defined row by row
+    assert scope["err"].shape == (len(js), 2) and np.all(np.isfinite(scope["err"]))
