@@ -6,6 +6,7 @@
     rc2 bag plot DIR TOPIC FIELD [FIELD ...] -o out.png [--x header|receive|auto]
     rc2 bag reindex DIR
     rc2 bag add-tf DIR --robot NAME
+    rc2 bag video DIR [--topic /camera/image_raw] -o out.mp4 [--fps F]
 
 References: issue 3 (recorder and bag tools); ``ros2 bag`` command line of ROS 2 Jazzy.
 """
@@ -162,7 +163,7 @@ def _cmd_reindex(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=PROG, description="rosbag2 tools (MCAP or sqlite3 bags)")
-    sub = p.add_subparsers(dest="command", metavar="{record,info,play,plot,path,reindex,add-tf}")
+    sub = p.add_subparsers(dest="command", metavar="{record,info,play,plot,path,reindex,add-tf,video}")
     sub.required = True
 
     r = sub.add_parser("record", help="record topics into a new bag (Ctrl-C to stop)",
@@ -194,6 +195,13 @@ def parser() -> argparse.ArgumentParser:
                        description=(bag_tf.__doc__ or "").split("\n\n")[0])
     bag_tf.add_arguments(a)
     a.set_defaults(func=bag_tf.main_args)
+
+    from rc2_bringup import bag_video
+
+    v = sub.add_parser("video", help="encode a camera stream (sensor_msgs/Image) into an H.264 video",
+                       description=(bag_video.__doc__ or "").split("\n\n")[0])
+    bag_video.add_arguments(v)
+    v.set_defaults(func=bag_video.main_args)
 
     pl = sub.add_parser("plot", help="plot message fields against time into a PNG",
                         description="Plot FIELDs of TOPIC against time, one subplot per field, e.g. "
