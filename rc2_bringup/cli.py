@@ -23,6 +23,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "scenarios": ("rc2_bringup.scenario", "list the scenarios in config/scenarios"),
     "course": ("rc2_bringup.course_cli", "the course atlas: items -> code, test, scenario (rc2 course QUERY)"),
     "identify": ("rc2_bringup.identify_cli", "identify the base dynamic parameters from a bag (002 §6)"),
+    "view": ("rc2_bringup.view", "live view in the browser: robot, frames, camera, joint plots (Rerun)"),
     "sweep": ("rc2_bringup.sweep", "run a scenario over a parameter grid: one bag per run, metrics table + plot"),
 }
 

@@ -34,7 +34,7 @@ EPIPE_STATUS = 128 + signal.SIGPIPE
 
 # commands that run ROS nodes with rclpy's own signal handling (which chains to a Python handler
 # installed before it and would turn its clean SIGTERM exit into 143): no SIGTERM/SIGHUP handler
-NODE_COMMANDS = frozenset({"sim", "launch", "demo"})
+NODE_COMMANDS = frozenset({"sim", "launch", "demo", "view"})
 
 
 class Terminated(SystemExit):
