@@ -18,7 +18,9 @@ then replaces the original; ``--output DIR`` writes elsewhere and leaves the ori
 from __future__ import annotations
 
 import argparse
+import math
 import shutil
+import struct
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -52,21 +54,24 @@ def urdf_links(urdf_text: str) -> tuple[str, list[str]]:
 
 def quaternion_xyzw(R: np.ndarray) -> np.ndarray:
     """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method, w >= 0)."""
-    tr = float(np.trace(R))
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(R, dtype=float)[:3, :3].tolist()
+    tr = r00 + r11 + r22
     if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = np.array([(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s])
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s, 0.25 * s]
     else:
-        i = int(np.argmax(np.diag(R)))
+        m = [[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]]
+        i = max(range(3), key=lambda d: m[d][d])
         j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
-        q = np.zeros(4)
+        s = 2.0 * math.sqrt(max(0.0, 1.0 + m[i][i] - m[j][j] - m[k][k]))
+        q = [0.0, 0.0, 0.0, 0.0]
         q[i] = 0.25 * s
-        q[j] = (R[j, i] + R[i, j]) / s
-        q[k] = (R[k, i] + R[i, k]) / s
-        q[3] = (R[k, j] - R[j, k]) / s
-    q /= np.linalg.norm(q)
-    return q if q[3] >= 0 else -q
+        q[j] = (m[j][i] + m[i][j]) / s
+        q[k] = (m[k][i] + m[i][k]) / s
+        q[3] = (m[k][j] - m[j][k]) / s
+    n = math.sqrt(sum(v * v for v in q))
+    sign = 1.0 if q[3] >= 0 else -1.0
+    return np.array([sign * v / n for v in q])
 
 
 def _transform(store: Any, parent: str, child: str, T: np.ndarray, sec: int, nanosec: int) -> Any:
@@ -83,9 +88,41 @@ def _transform(store: Any, parent: str, child: str, T: np.ndarray, sec: int, nan
                                   rotation=Quaternion(x=float(qx), y=float(qy), z=float(qz), w=float(qw))))
 
 
+def tf_message_cdr(transforms: list[tuple[str, str, np.ndarray]], sec: int, nanosec: int) -> bytes:
+    """A tf2_msgs/TFMessage of ``(parent, child, T_parent_child)`` serialised as CDR (little endian).
+
+    The same bytes as rosbags' ``serialize_cdr`` (tests/unit/test_bag_tf.py checks it), without
+    building message objects: about ten times faster, which matters for one /tf per joint state.
+    """
+    out = bytearray(b"\x00\x01\x00\x00")  # encapsulation: CDR_LE; alignment counts from after it
+
+    def align(n: int) -> None:
+        out.extend(b"\x00" * (-(len(out) - 4) % n))
+
+    def string(text: str) -> None:
+        data = text.encode() + b"\x00"
+        align(4)
+        out.extend(struct.pack("<I", len(data)) + data)
+
+    out.extend(struct.pack("<I", len(transforms)))
+    for parent, child, T in transforms:
+        align(4)
+        out.extend(struct.pack("<iI", sec, nanosec))
+        string(parent)
+        string(child)
+        align(8)
+        qx, qy, qz, qw = quaternion_xyzw(T[:3, :3])
+        out.extend(struct.pack("<7d", float(T[0, 3]), float(T[1, 3]), float(T[2, 3]),
+                               float(qx), float(qy), float(qz), float(qw)))
+    return bytes(out)
+
+
 def link_transforms(model: Any, root: str, links: list[str], q: np.ndarray) -> dict[str, np.ndarray]:
     """T_root_link for every link but the root, by ``model.fk``."""
-    T_root_inv = np.linalg.inv(model.fk(q, root))
+    T_root = model.fk(q, root)
+    T_root_inv = np.eye(4)  # rigid inverse: [R^T, -R^T p]
+    T_root_inv[:3, :3] = T_root[:3, :3].T
+    T_root_inv[:3, 3] = -T_root[:3, :3].T @ T_root[:3, 3]
     return {name: T_root_inv @ model.fk(q, name) for name in links if name != root}
 
 
@@ -165,15 +202,20 @@ def _rewrite(src: Path, dst: Path, model: Any, urdf_text: str, root: str, links:
             tf_at = iter(range(len(js)))
             names = list(js.names)
             order = [names.index(j) for j in model.joint_names] if set(model.joint_names) <= set(names) else None
+            last: tuple[int, bytes, bytes] | None = None  # (stamp, q bytes, /tf bytes): a repeated state
+            js_topic = bag._check_topic(joint_states)
             for conn, t, data in reader.messages():
                 writer.write(conns[conn.id], t, data)
-                if conn.topic == bag._check_topic(joint_states):
+                if conn.topic == js_topic:
                     k = next(tf_at)
                     q = js.position[k] if order is None else js.position[k][order]
-                    sec, nsec = divmod(int(js.stamp_ns[k]), 1_000_000_000)
-                    msg = TFMessage(transforms=[_transform(store, root, name, T, sec, nsec)
-                                                for name, T in link_transforms(model, root, links, q).items()])
-                    writer.write(c_tf, t, store.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
+                    stamp = int(js.stamp_ns[k])
+                    if last is None or last[0] != stamp or last[1] != q.tobytes():
+                        sec, nsec = divmod(stamp, 1_000_000_000)
+                        tf = tf_message_cdr([(root, name, T) for name, T in
+                                             link_transforms(model, root, links, q).items()], sec, nsec)
+                        last = (stamp, q.tobytes(), tf)
+                    writer.write(c_tf, t, last[2])
         finally:
             writer.close()
 

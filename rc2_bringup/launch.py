@@ -707,7 +707,11 @@ class Launcher:
             if (self.bag_dir / "metadata.yaml").is_file():
                 counts = self._check_bag(completed=status == 0)
                 self.log(f"bag: {self.bag_dir}" + (f": {counts}" if counts else ""))
-                self._add_tf()
+                if status == 0 and not self.failures:
+                    self._add_tf()
+                elif self.tf is not None and self.add_tf:
+                    self.log(f"no frames added to the bag of a run that did not end cleanly "
+                             f"(rc2 bag add-tf {self.bag_dir} --robot {self.tf.robot} adds them)")
             elif self.bag_dir.exists():
                 self.failures.append(f"bag {self.bag_dir} was not finalised (no metadata.yaml; "
                                      f"try rc2 bag reindex {self.bag_dir})")
@@ -757,8 +761,8 @@ class Launcher:
         return "; ".join(parts)
 
     def _add_tf(self) -> None:
-        """Give the finished bag /tf, /tf_static and /robot_description (rc2_bringup.bag_tf), so that it
-        opens in Foxglove with the robot in 3-D. The bag stays as it was if that fails (a warning)."""
+        """Give the finished bag of a clean run /tf, /tf_static and /robot_description (rc2_bringup.bag_tf),
+        so that it opens in Foxglove with the robot in 3-D. The bag stays as it was if that fails (a warning)."""
         if not self.add_tf or self.tf is None or self.bag_dir is None:
             return
         from rc2_bringup.bag_tf import NEW_TOPICS, add_tf

@@ -80,3 +80,22 @@ def test_a_second_add_tf_is_refused(bag: Path, capsys: pytest.CaptureFixture[str
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 0
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 1
     assert "already has /tf" in capsys.readouterr().err
+
+
+def test_hand_serialised_tf_equals_rosbags() -> None:
+    """tf_message_cdr against rosbags' serialize_cdr of the same message, byte for byte."""
+    from rc2_bringup.bag_tf import _transform, tf_message_cdr
+    from rc2_bringup.bagio import typestore
+
+    store = typestore()
+    rng = np.random.default_rng(5)
+    for names in ([], [("base_link", "l")], [("a", "bc"), ("world", "camera_optical"), ("xyz", "link_with_long_name")]):
+        items = []
+        for parent, child in names:
+            T = np.eye(4)
+            T[:3, :3] = np.asarray(pin.exp3(rng.uniform(-3, 3, 3)))
+            T[:3, 3] = rng.standard_normal(3)
+            items.append((parent, child, T))
+        msg = store.types["tf2_msgs/msg/TFMessage"](
+            transforms=[_transform(store, p, c, T, 12, 345_000_000) for p, c, T in items])
+        assert tf_message_cdr(items, 12, 345_000_000) == bytes(store.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
