@@ -831,6 +831,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--record", metavar="DIR", default=None,
                     help="bag directory (must not exist; default out/runs/SCENARIO-TIME)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag")
+    ap.add_argument("--view", action="store_true",
+                    help="add the live viewer node (as the scenario key 'view: true'; rc2 view --help)")
     ap.add_argument("--no-tf", action="store_true",
                     help="do not add /tf, /tf_static, /robot_description to the finished bag")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="NODE.PARAM=VALUE",
@@ -844,7 +846,10 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     sink = procs.OutputSink()
     try:
-        sc = apply_overrides(load_scenario(args.scenario), args.sets, args.duration)
+        sc = load_scenario(args.scenario)
+        if args.view and not any(n.fq_name == "/viewer" for n in sc.nodes):
+            sc.nodes.append(NodeSpec(module="viewer", name="viewer", joint_states_subscriber=True))
+        sc = apply_overrides(sc, args.sets, args.duration)
         bag_dir: Path | None = None
         if args.record and sc.record is None:
             sink.line(PREFIX, f"note: {sc.path} records nothing (record: none): --record {args.record} ignored")

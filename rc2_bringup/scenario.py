@@ -41,11 +41,12 @@ NODE_MODULES: dict[str, str] = {
     "visual_servo": "rc2_vision.nodes.visual_servo_node",
     "motion_planner": "rc2_planning.nodes.motion_planner_node",
     "recorder": "rc2_bringup.recorder",
+    "viewer": "rc2_bringup.view",
 }
 # modules whose node subscribes /joint_states by default (for the sim's expected_subscribers)
-JOINT_STATES_SUBSCRIBERS = {"controller", "collision_detector"}
+JOINT_STATES_SUBSCRIBERS = {"controller", "collision_detector", "viewer"}
 
-TOP_KEYS = {"description", "robot", "duration", "record", "storage", "domain_id", "nodes",
+TOP_KEYS = {"description", "robot", "duration", "record", "storage", "domain_id", "nodes", "view",
             "sigint_timeout_s", "sigterm_timeout_s", "wall_timeout_s"}
 NODE_KEYS = {"module", "name", "namespace", "parameters", "remaps", "required", "respawn",
              "respawn_delay", "respawn_max_retries", "joint_states_subscriber"}
@@ -347,6 +348,9 @@ def parse_scenario(data: Any, path: str = "<string>", check_modules: bool = True
             raise chk.fail(f"{where}.name", f"duplicate node name {spec.fq_name}")
         seen.add(spec.fq_name)
         nodes.append(spec)
+    if chk.boolean(data.get("view", False), "view") and not any(n.fq_name == "/viewer" for n in nodes):
+        # the live view (rc2_bringup.view): a state subscriber the simulator waits for, so it sees state 0
+        nodes.append(NodeSpec(module="viewer", name="viewer", joint_states_subscriber=True))
 
     return Scenario(
         path=path, robot=robot, duration=duration, nodes=nodes, record=record, storage=storage,

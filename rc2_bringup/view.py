@@ -2,8 +2,10 @@
 
     rc2 view [--robot NAME] [--namespace NS] [--web-port 9090] [--grpc-port 9876] [--rate HZ]
 
-A hidden node subscribes to ``joint_states``, ``controller/reference`` and ``camera/image_raw``
-of a namespace and logs, on the ``sim_time`` timeline (header stamps):
+A hidden node (or the ``viewer`` node that a scenario's ``view: true`` or ``rc2 launch --view``
+adds, then a joint-state subscriber the simulator waits for) subscribes to ``joint_states``,
+``controller/reference`` and ``camera/image_raw`` of a namespace and logs, on the ``sim_time``
+timeline (header stamps):
 
 - ``world/robot``: the robot as a stick figure, one segment per URDF joint from the parent link's
   origin to the child link's, every link's pose by forward kinematics
@@ -24,13 +26,17 @@ rclpy and only :class:`RerunView` imports rerun.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from rc2_core.params import param
 
 ROBOT_COLOUR = (255, 120, 0)  # the stick figure (the browser test looks for it)
 JOINT_COLOUR = (90, 90, 90)
@@ -142,36 +148,24 @@ def _stamp_s(msg: Any) -> float:
     return float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
 
 
-def run_view(ns: argparse.Namespace) -> int:
-    """The node: subscribe, log, print the URL, spin until SIGINT/SIGTERM."""
-    import rclpy
-    from rclpy.node import Node
+@dataclass(frozen=True)
+class ViewerParams:
+    """Parameters of the ``viewer`` node (a scenario's ``view: true``, or ``module: viewer``)."""
+
+    robot: str = param("planar_2r", "robot name (config/robots) or URDF path")
+    web_port: int = param(9090, "port of the web viewer", low=1, high=65535)
+    grpc_port: int = param(9876, "port of the data stream", low=1, high=65535)
+    rate_hz: float = param(DEFAULT_RATE_HZ, "log at most this many states per second of sim time (0: all)",
+                           low=0.0)
+
+
+def attach(node: Any, scene: RobotScene, view: RerunView, rate_hz: float) -> None:
+    """Subscribe ``node`` to joint_states, controller/reference and camera/image_raw and log them to ``view``."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import Image, JointState
 
-    from rc2_core.robots import RobotConfigError
-
-    t0 = time.monotonic()
-    try:
-        scene = RobotScene(ns.robot)
-    except (RobotConfigError, OSError, ValueError) as exc:
-        sys.stderr.write(f"rc2 view: error: robot {ns.robot!r}: {exc}\n")
-        return 2
-    try:
-        view = RerunView(scene, ns.web_port, ns.grpc_port, open_browser=ns.open)
-    except ImportError:
-        sys.stderr.write("rc2 view: error: rerun-sdk is not installed (pip install -c constraints.txt '.[view]')\n")
-        return 2
-    except Exception as exc:  # a port in use: rerun raises its own errors
-        sys.stderr.write(f"rc2 view: error: cannot serve the viewer: {exc}\n")
-        return 2
-    period = 1.0 / ns.rate if ns.rate > 0 else 0.0
+    period = 1.0 / rate_hz if rate_hz > 0 else 0.0
     last = {"state": -np.inf, "ref": -np.inf}
-    prefix = "/" + ns.namespace.strip("/") if ns.namespace.strip("/") else ""
-    from rclpy.executors import ExternalShutdownException
-
-    rclpy.init(args=[])
-    node = Node("rc2_view", namespace=prefix or "/", start_parameter_services=False)
     log = node.get_logger()
 
     def on_state(msg: JointState) -> None:
@@ -208,11 +202,68 @@ def run_view(ns: argparse.Namespace) -> int:
     best_effort = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # matches any offer
     node.create_subscription(JointState, "joint_states", on_state, best_effort)
     node.create_subscription(JointState, "controller/reference", on_ref, best_effort)
-    node.create_subscription(Image, "camera/image_raw", on_image, QoSProfile(depth=2,
-                                                                           reliability=ReliabilityPolicy.BEST_EFFORT))
-    sys.stdout.write(f"[view] robot {ns.robot}, namespace '{prefix or '/'}': open {view.url} "
+    node.create_subscription(Image, "camera/image_raw", on_image,
+                             QoSProfile(depth=2, reliability=ReliabilityPolicy.BEST_EFFORT))
+
+
+def _serve(robot: str, web_port: int, grpc_port: int, open_browser: bool) -> tuple[RobotScene, RerunView]:
+    """The scene and the served viewer; ValueError with a clear message when either cannot be made."""
+    from rc2_core.robots import RobotConfigError
+
+    try:
+        scene = RobotScene(robot)
+    except (RobotConfigError, OSError, ValueError) as exc:
+        raise ValueError(f"robot {robot!r}: {exc}") from None
+    try:
+        return scene, RerunView(scene, web_port, grpc_port, open_browser=open_browser)
+    except ImportError:
+        raise ValueError("rerun-sdk is not installed (pip install -c constraints.txt '.[view]')") from None
+    except Exception as exc:  # a port in use: rerun raises its own errors
+        raise ValueError(f"cannot serve the viewer: {exc}") from None
+
+
+def _ready(robot: str, namespace: str, url: str, t0: float) -> None:
+    sys.stdout.write(f"[view] robot {robot}, namespace '{namespace}': open {url} "
                      f"(ready in {time.monotonic() - t0:.1f} s)\n")
     sys.stdout.flush()
+
+
+def node_main(argv: list[str]) -> int:
+    """The ``viewer`` node of a scenario: ``python -m rc2_bringup.view --ros-args ...`` (ROS parameters)."""
+    from rclpy.node import Node
+
+    from rc2_core import rosutil
+
+    t0 = time.monotonic()
+
+    class ViewerNode(Node):
+        def __init__(self) -> None:
+            super().__init__("viewer")
+            p: ViewerParams = rosutil.declare_params(self, ViewerParams)
+            scene, view = _serve(p.robot, p.web_port, p.grpc_port, False)
+            attach(self, scene, view, p.rate_hz)
+            _ready(p.robot, self.get_namespace(), view.url, t0)
+
+    return rosutil.run_node(ViewerNode, ["rc2_view", *argv])
+
+
+def run_view(ns: argparse.Namespace) -> int:
+    """``rc2 view``: subscribe, log, print the URL, spin until SIGINT/SIGTERM."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.node import Node
+
+    t0 = time.monotonic()
+    try:
+        scene, view = _serve(ns.robot, ns.web_port, ns.grpc_port, ns.open)
+    except ValueError as exc:
+        sys.stderr.write(f"rc2 view: error: {exc}\n")
+        return 2
+    prefix = "/" + ns.namespace.strip("/") if ns.namespace.strip("/") else "/"
+    rclpy.init(args=[])
+    node = Node(f"_rc2_view_{os.getpid()}", namespace=prefix, start_parameter_services=False)
+    attach(node, scene, view, ns.rate)
+    _ready(ns.robot, prefix, view.url, t0)
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -236,8 +287,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ns = build_parser().parse_args(argv)
-    return run_view(ns)
+    args = list(sys.argv[1:] if argv is None else argv)
+    if "--ros-args" in args:  # started by rc2 launch as the scenario's viewer node
+        return node_main(args)
+    return run_view(build_parser().parse_args(args))
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ from rc2_bringup import api
 from rc2_bringup.view import ROBOT_COLOUR
 from tests.support import domain_id
 
-pytestmark = [pytest.mark.integration, pytest.mark.slow]
+pytestmark = pytest.mark.integration
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -101,6 +101,7 @@ def viewer(tmp_path: Path) -> Any:
     assert proc.returncode == 0, out.text[-3000:]  # SIGINT ends it cleanly
 
 
+@pytest.mark.slow
 def test_view_shows_the_robot_in_chromium(viewer: Any, tmp_path: Path) -> None:
     if not Path(CHROMIUM).exists():
         if os.environ.get("CI") or os.environ.get("RC2_REQUIRE_BROWSER"):
@@ -136,3 +137,21 @@ def test_view_shows_the_robot_in_chromium(viewer: Any, tmp_path: Path) -> None:
             browser.close()
     print(f"screenshot: {shot}")
     assert n >= ROBOT_PIXELS, f"{n} robot-coloured pixels in the 3-D panel (see {shot})"
+
+
+def test_scenario_view_key_adds_a_viewer_the_simulator_waits_for(tmp_path: Path) -> None:
+    from rc2_bringup.scenario import load_scenario
+
+    src = (ROOT / "config" / "scenarios" / "planar_2r_pid.yaml").read_text()
+    (tmp_path / "pid_view.yaml").write_text(src + "\nview: true\n")
+    sc = load_scenario(str(tmp_path / "pid_view.yaml"))
+    (viewer,) = [n for n in sc.nodes if n.name == "viewer"]
+    assert viewer.python_module == "rc2_bringup.view" and viewer.joint_states_subscriber
+    # `rc2 launch --view` adds the same node; the simulator waits for it, so it logs state 0
+    run = api.launch("planar_2r_pid", duration=0.2, record=False, wall_timeout=200.0,
+                     args=["--view", "--set", f"viewer.web_port={free_port()}",
+                           "--set", f"viewer.grpc_port={free_port()}"])
+    assert run.ok, run.output[-3000:]
+    assert re.search(r"\[viewer\] \[view\] robot planar_2r, namespace '/': open http://", run.output)
+    assert "[view] 1 states logged (t = 0.000 s)" in run.output
+    assert "process viewer" in run.output and "viewer (pid" in run.output
