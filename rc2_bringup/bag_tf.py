@@ -159,6 +159,13 @@ def add_tf(bag_path: str | Path, robot: str, output: str | Path | None = None,
         shutil.rmtree(tmp_parent if output is None else dst, ignore_errors=True)
         raise
     if output is None:
+        for extra in src.iterdir():  # what else lives in the bag directory (a run's launch/ files) stays
+            if extra.name != "metadata.yaml" and extra.suffix not in (".mcap", ".db3") \
+                    and not (dst / extra.name).exists():
+                if extra.is_dir():
+                    shutil.copytree(extra, dst / extra.name, symlinks=True)
+                else:
+                    shutil.copy2(extra, dst / extra.name)
         backup = src.with_name(f".{src.name}.add-tf.orig")
         src.rename(backup)
         dst.rename(src)

@@ -46,9 +46,12 @@ def test_quaternion_against_pinocchio() -> None:
 def test_frames_equal_fk(bag: Path) -> None:
     with open_bag(bag) as b:
         before = b.raw_messages("/joint_states")
+    (bag / "launch").mkdir()
+    (bag / "launch" / "scenario.yaml").write_text("robot: planar_2r\n")
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 0
     # rewritten in place: the same directory and file names, nothing left beside it
     assert sorted(p.name for p in bag.parent.iterdir()) == ["bag"] and (bag / "bag.mcap").is_file()
+    assert (bag / "launch" / "scenario.yaml").read_text() == "robot: planar_2r\n"  # other files kept
     model = RobotModel.from_robot("planar_2r")
     # metadata as rosbag2 Jazzy writes it, in metadata.yaml and in the MCAP's own metadata record
     assert "ros_distro: jazzy" in (bag / "metadata.yaml").read_text()
