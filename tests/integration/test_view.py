@@ -102,6 +102,7 @@ def viewer(tmp_path: Path) -> Any:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(900)  # the bounded waits below add up to ~8 min at worst on a loaded machine
 def test_view_shows_the_robot_in_chromium(viewer: Any, tmp_path: Path) -> None:
     if not Path(CHROMIUM).exists():
         if os.environ.get("CI") or os.environ.get("RC2_REQUIRE_BROWSER"):
@@ -118,7 +119,8 @@ def test_view_shows_the_robot_in_chromium(viewer: Any, tmp_path: Path) -> None:
     w, h = 1000, 700
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=[
-            "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"])
+            "--no-sandbox", "--disable-dev-shm-usage",  # root in a container
+            "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"])  # software WebGL2
         try:
             page = browser.new_page(viewport={"width": w, "height": h})
             page.goto(url.replace("localhost", "127.0.0.1"), timeout=PAGE_S * 1000)
