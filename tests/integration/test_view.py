@@ -1,8 +1,8 @@
 """``rc2 view`` in a real browser (issue 17, Robot visualisation): the viewer node serves Rerun's
 web viewer, a lockstep run of planar_2r_computed_torque (with the simulator's camera) streams into
 it, and headless Chromium (the system's /usr/bin/chromium, driven by playwright) shows the robot:
-the screenshot's 3-D panel holds the robot's colour, the camera panel the camera image. The PNG
-is kept beside the test's temporary files (and its path printed)."""
+the screenshot's 3-D panel holds the robot's colour. The PNG is kept in the test's temporary
+directory and as out/test-artefacts/view.png."""
 
 from __future__ import annotations
 
@@ -137,7 +137,10 @@ def test_view_shows_the_robot_in_chromium(viewer: Any, tmp_path: Path) -> None:
             shot.write_bytes(png)
         finally:
             browser.close()
-    print(f"screenshot: {shot}")
+    keep = ROOT / "out" / "test-artefacts" / "view.png"  # also where CI can collect it
+    keep.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(shot, keep)
+    print(f"screenshot: {shot} (and {keep})")
     assert n >= ROBOT_PIXELS, f"{n} robot-coloured pixels in the 3-D panel (see {shot})"
 
 
