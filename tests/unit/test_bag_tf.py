@@ -46,9 +46,12 @@ def test_quaternion_against_pinocchio() -> None:
 def test_frames_equal_fk(bag: Path) -> None:
     with open_bag(bag) as b:
         before = b.raw_messages("/joint_states")
+    (bag / "launch").mkdir()
+    (bag / "launch" / "scenario.yaml").write_text("robot: planar_2r\n")
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 0
     # rewritten in place: the same directory and file names, nothing left beside it
     assert sorted(p.name for p in bag.parent.iterdir()) == ["bag"] and (bag / "bag.mcap").is_file()
+    assert (bag / "launch" / "scenario.yaml").read_text() == "robot: planar_2r\n"  # other files kept
     model = RobotModel.from_robot("planar_2r")
     # metadata as rosbag2 Jazzy writes it, in metadata.yaml and in the MCAP's own metadata record
     assert "ros_distro: jazzy" in (bag / "metadata.yaml").read_text()
@@ -80,3 +83,22 @@ def test_a_second_add_tf_is_refused(bag: Path, capsys: pytest.CaptureFixture[str
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 0
     assert bag_cli.main(["add-tf", str(bag), "--robot", "planar_2r"]) == 1
     assert "already has /tf" in capsys.readouterr().err
+
+
+def test_hand_serialised_tf_equals_rosbags() -> None:
+    """tf_message_cdr against rosbags' serialize_cdr of the same message, byte for byte."""
+    from rc2_bringup.bag_tf import _transform, tf_message_cdr
+    from rc2_bringup.bagio import typestore
+
+    store = typestore()
+    rng = np.random.default_rng(5)
+    for names in ([], [("base_link", "l")], [("a", "bc"), ("world", "camera_optical"), ("xyz", "link_with_long_name")]):
+        items = []
+        for parent, child in names:
+            T = np.eye(4)
+            T[:3, :3] = np.asarray(pin.exp3(rng.uniform(-3, 3, 3)))
+            T[:3, 3] = rng.standard_normal(3)
+            items.append((parent, child, T))
+        msg = store.types["tf2_msgs/msg/TFMessage"](
+            transforms=[_transform(store, p, c, T, 12, 345_000_000) for p, c, T in items])
+        assert tf_message_cdr(items, 12, 345_000_000) == bytes(store.serialize_cdr(msg, "tf2_msgs/msg/TFMessage"))
