@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.rc2-installed
 DEMO_OUT ?= out/demo
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test lint typecheck unit clean help
+.PHONY: setup browser demo test lint typecheck unit clean help
 
 help:
 	@echo "make demo   set up .venv and run the main demo (bag + PNG plots in $(DEMO_OUT))"
@@ -30,7 +30,18 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy
 
-test: $(STAMP) lint typecheck
+# Debian's chromium for the live-view test (tests/integration/test_view.py drives it headless); as root
+# with apt-get it is installed once, elsewhere the note says what to do and that test is skipped
+browser:
+	@if ! command -v chromium >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing Debian's chromium (for the live-view test)"; \
+	    DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	  else echo "note: no chromium here (sudo apt-get install chromium): the live-view browser test is skipped"; fi; \
+	fi
+
+test: $(STAMP) browser lint typecheck
 	$(BIN)/python -m pytest -n 2 $(PYTEST_ARGS)
 
 clean:
