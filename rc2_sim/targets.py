@@ -103,7 +103,7 @@ class PlanarTarget:
         return DISC_COLOURS[:len(self.points)]
 
 
-def _quat(R: Vec) -> list[float]:
+def quaternion_xyzw(R: Vec) -> list[float]:
     """Rotation matrix -> pybullet quaternion (x, y, z, w)."""
     w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
     x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0, R[2, 1] - R[1, 2])
@@ -150,9 +150,74 @@ class TargetBodies:
         self.T_world_target = np.asarray(T_world_target, dtype=float).copy()
         for body, T_tp in self._parts:
             T = self.T_world_target @ T_tp
-            pb.resetBasePositionAndOrientation(body, T[:3, 3].tolist(), _quat(T[:3, :3]),
+            pb.resetBasePositionAndOrientation(body, T[:3, 3].tolist(), quaternion_xyzw(T[:3, :3]),
                                                physicsClientId=self.client)
 
     def world_points(self) -> Vec:
         """(N, 3) feature points at the target's current pose."""
         return self.target.world_points(self.T_world_target)
+
+
+def _rotation_exp(w: Vec) -> Vec:
+    """exp([w]x): the rotation by |w| about w / |w| (Rodrigues)."""
+    th = float(np.linalg.norm(w))
+    if th < 1e-12:
+        return np.eye(3)
+    k = w / th
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    out: Vec = np.eye(3) + math.sin(th) * K + (1.0 - math.cos(th)) * (K @ K)
+    return out
+
+
+@dataclass(frozen=True)
+class TargetMotion:
+    """Where a target is at sim time t: fixed, moving in the world, or carried by a robot link.
+
+    World (``link == ""``): the target frame's origin is p(t) = p0 + v t + a sin(2 pi f t), its
+    orientation R(t) = exp([omega]x t) R0 (omega in world axes, a constant rotation rate); with
+    v = omega = a = 0 the target stays at its configured pose. On a link: T_world_target(t) =
+    T_world_link(q(t)) T_link_target, the configured pose being T_link_target (eye-to-hand servoing:
+    a fixed camera looking at a target the arm carries).
+
+    Attributes:
+        link: robot link carrying the target ("" = the world).
+        velocity: v [m/s], world axes.
+        angular_velocity: omega [rad/s], world axes.
+        amplitude: a [m], world axes (sinusoid).
+        frequency_hz: f [Hz] of the sinusoid (0 = none).
+    """
+
+    link: str = ""
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    angular_velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    amplitude: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    frequency_hz: float = 0.0
+
+    def __post_init__(self) -> None:
+        _finite(self.velocity, 3, "target velocity")
+        _finite(self.angular_velocity, 3, "target angular_velocity")
+        _finite(self.amplitude, 3, "target amplitude")
+        if not (math.isfinite(self.frequency_hz) and self.frequency_hz >= 0):
+            raise ValueError(f"target frequency_hz {self.frequency_hz} must be finite and >= 0")
+        if self.link and self.moving:
+            raise ValueError("a target on a link moves with the link: velocity, angular_velocity and amplitude "
+                             "must be zero")
+
+    @property
+    def moving(self) -> bool:
+        """Whether the world pose changes with time (other than through a link)."""
+        return any(self.velocity) or any(self.angular_velocity) or (any(self.amplitude) and self.frequency_hz > 0)
+
+    def pose(self, T0: Vec, t: float, T_world_link: Vec | None = None) -> Vec:
+        """4x4 world pose at time ``t`` [s] of a target configured at ``T0`` (in the world, or in the link
+        whose world pose is ``T_world_link``)."""
+        if self.link:
+            if T_world_link is None:
+                raise ValueError(f"target on link {self.link!r} needs the link's pose")
+            out: Vec = T_world_link @ T0
+            return out
+        T = np.array(T0, dtype=float)
+        T[:3, 3] = T0[:3, 3] + np.asarray(self.velocity) * t \
+            + np.asarray(self.amplitude) * math.sin(2.0 * math.pi * self.frequency_hz * t)
+        T[:3, :3] = _rotation_exp(np.asarray(self.angular_velocity, dtype=float) * t) @ T0[:3, :3]
+        return T

@@ -175,21 +175,31 @@ class PDGravity:
     Jacobian); the Lyapunov argument of 003 needs J of full rank at the goal.
 
     Attributes:
-        kp, kd: scalar gains on the feature/pose error and on its rate.
+        kp, kd: gains on the feature/pose error and on its rate: scalars, or one weight per error
+            component (diagonal K_p, K_d; still positive definite, so the Lyapunov argument
+            V = 1/2 qd^T M qd + 1/2 e^T K_p e, V_dot = -qd^T J^T K_d J qd holds unchanged). PBVS on an arm with
+            heavy links and a light wrist needs them: a rotation gain small enough for the wrist and a
+            translation gain large enough for the links.
     """
 
-    kp: float
-    kd: float
+    kp: float | tuple[float, ...]
+    kd: float | tuple[float, ...]
 
     def __post_init__(self) -> None:
-        if not (self.kp > 0 and self.kd > 0 and math.isfinite(self.kp) and math.isfinite(self.kd)):
-            raise ValueError(f"PD gains kp={self.kp}, kd={self.kd} must be finite and > 0")
+        for name, k in (("kp", self.kp), ("kd", self.kd)):
+            v = np.atleast_1d(np.asarray(k, dtype=float))
+            if v.size == 0 or not (np.all(v > 0) and np.all(np.isfinite(v))):
+                raise ValueError(f"PD gain {name}={k} must be finite and > 0")
 
     def torque(self, e: ArrayLike, J: ArrayLike, qd: ArrayLike, g: ArrayLike) -> FloatArray:
         """Joint torques (n,)."""
         Jm = np.asarray(J, dtype=float)
+        kp, kd = np.asarray(self.kp, dtype=float), np.asarray(self.kd, dtype=float)
+        for name, k in (("kp", kp), ("kd", kd)):
+            if k.ndim and k.size != Jm.shape[0]:
+                raise ValueError(f"PD gain {name}: {k.size} weights for an error of {Jm.shape[0]} components")
         out: FloatArray = np.asarray(g, dtype=float) + Jm.T @ (
-            self.kp * np.asarray(e, dtype=float) - self.kd * (Jm @ np.asarray(qd, dtype=float)))
+            kp * np.asarray(e, dtype=float) - kd * (Jm @ np.asarray(qd, dtype=float)))
         return out
 
 

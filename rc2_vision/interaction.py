@@ -271,3 +271,29 @@ def image_jacobian(L: ArrayLike, J_camera: ArrayLike) -> FloatArray:
     """Image Jacobian J(s, Z, q) = L(s, Z) J_c(q) (002 eq. (170)): s_dot = J qd."""
     out: FloatArray = np.asarray(L, dtype=float) @ np.asarray(J_camera, dtype=float)
     return out
+
+
+def fixed_camera_jacobian(J_frame_world: ArrayLike, T_world_frame: ArrayLike, T_world_cam: ArrayLike) -> FloatArray:
+    """6xn Jacobian of the equivalent camera twist for a fixed camera watching a target on a robot frame.
+
+    Eye-to-hand: the camera stays at ``T_world_cam`` and the target moves with the frame. A target
+    point P (camera axes) then moves as P_dot = R_cw (v_f + omega x (p - o_f)); writing p - o_f =
+    (p - o_c) + (o_c - o_f) gives P_dot = -v_eq - omega_eq x P with
+
+        v_eq = -R_cw (v_f + omega x (o_c - o_f)),   omega_eq = -R_cw omega,
+
+    i.e. the twist of a camera rigidly attached to the frame at its current relative pose, with the sign
+    flipped. So the point interaction matrix of 002 eq. (166) applies unchanged: s_dot = L J_eq qd.
+
+    Args:
+        J_frame_world: 6xn Jacobian of the frame carrying the target (``RobotModel.jacobian``).
+        T_world_frame: 4x4 pose of that frame (``RobotModel.fk``).
+        T_world_cam: 4x4 pose of the fixed camera's optical frame in the world.
+
+    Returns:
+        J_eq (6xn): [v_eq; omega_eq] = J_eq qd, in the optical frame.
+    """
+    Twf = np.asarray(T_world_frame, dtype=float)
+    T_frame_cam = np.linalg.inv(Twf) @ np.asarray(T_world_cam, dtype=float)
+    out: FloatArray = -camera_jacobian(J_frame_world, Twf, T_frame_cam)
+    return out

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import PointStamped, WrenchStamped
+from geometry_msgs.msg import PointStamped, PoseStamped, WrenchStamped
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -63,7 +63,7 @@ from rc2_sim.contact import (
 )
 from rc2_sim.faults import FAULT_TYPES, ActuatorFault
 from rc2_sim.nodes.mobile_host import PARAMETER_GROUPS as MOBILE_PARAMETER_GROUPS
-from rc2_sim.nodes.sim_params import GraphError, ObstacleParams, SimParams
+from rc2_sim.nodes.sim_params import GraphError, ObstacleParams, SimParams, TargetParams
 from rc2_sim.physics import (
     WRENCH_FRAMES,
     ExternalWrench,
@@ -72,6 +72,7 @@ from rc2_sim.physics import (
     Simulation,
     StepResult,
 )
+from rc2_sim.targets import PlanarTarget, TargetMotion, quaternion_xyzw
 
 
 @dataclass(frozen=True)
@@ -129,7 +130,7 @@ class CameraParams:
 #: parameter groups of the node: prefix -> dataclass (``obstacle.<name>.`` uses ObstacleParams)
 PARAMETER_GROUPS: dict[str, type[Any]] = {
     "": SimParams, "velocity_pd.": VelocityPdParams, "disturbance.": DisturbanceParams, "fault.": FaultParams,
-    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams,
+    "camera.": CameraParams, "obstacle.<name>.": ObstacleParams, "target.<name>.": TargetParams,
     "contact.": ContactParams, "contact.surface.<name>.": SurfaceParams, "ft_sensor.": FtSensorParams,
     **MOBILE_PARAMETER_GROUPS,  # a mobile base (rc2_sim.nodes.mobile_sim)
 }
@@ -168,6 +169,49 @@ def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
             v = params.get(f"obstacle.{name}.{field}")
             if isinstance(v, list) and len(v) != 3:
                 raise ValueError(f"'obstacle.{name}.{field}' needs 3 values, got {len(v)}")
+    for name in params.get("targets", []):
+        for field, n_values in (("position", 3), ("rpy", 3), ("velocity", 3), ("angular_velocity", 3),
+                                ("amplitude", 3), ("plate_size", 2)):
+            v = params.get(f"target.{name}.{field}")
+            if isinstance(v, list) and len(v) != n_values:
+                raise ValueError(f"'target.{name}.{field}' needs {n_values} values, got {len(v)}")
+        v = params.get(f"target.{name}.points")
+        if isinstance(v, list) and (len(v) % 2 or not 2 <= len(v) <= 12):
+            raise ValueError(f"'target.{name}.points' needs (x, y) pairs for 1 to 6 discs, got {len(v)} values")
+
+
+def build_target(name: str, tp: TargetParams) -> tuple[PlanarTarget, TargetMotion]:
+    """The target and its motion of ``target.<name>.*``; ValueError naming the parameter."""
+    try:
+        if len(tp.points) % 2:
+            raise ValueError(f"points needs (x, y) pairs, got {len(tp.points)} values")
+        for field in ("position", "rpy", "velocity", "angular_velocity", "amplitude"):
+            if len(getattr(tp, field)) != 3:
+                raise ValueError(f"{field} needs 3 values, got {list(getattr(tp, field))}")
+        if len(tp.plate_size) != 2:
+            raise ValueError(f"plate_size needs 2 values, got {list(tp.plate_size)}")
+        pts = tuple((tp.points[2 * i], tp.points[2 * i + 1]) for i in range(len(tp.points) // 2))
+        target = PlanarTarget(
+            position=(tp.position[0], tp.position[1], tp.position[2]), rpy=(tp.rpy[0], tp.rpy[1], tp.rpy[2]),
+            points=pts, disc_radius=tp.disc_radius, plate_size=(tp.plate_size[0], tp.plate_size[1]),
+            segment=tuple(int(i) for i in tp.segment), segment_width=tp.segment_width)
+        motion = TargetMotion(tp.link, (tp.velocity[0], tp.velocity[1], tp.velocity[2]),
+                              (tp.angular_velocity[0], tp.angular_velocity[1], tp.angular_velocity[2]),
+                              (tp.amplitude[0], tp.amplitude[1], tp.amplitude[2]), tp.frequency_hz)
+    except ValueError as exc:
+        raise ValueError(f"target.{name}: {exc}") from exc
+    return target, motion
+
+
+def _pose_msg(T: np.ndarray, stamp: Any, frame: str) -> PoseStamped:
+    """PoseStamped of a 4x4 transform (quaternion x, y, z, w from the rotation)."""
+    msg = PoseStamped()
+    msg.header.stamp, msg.header.frame_id = stamp, frame
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(a) for a in T[:3, 3])
+    q = quaternion_xyzw(T[:3, :3])
+    msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = (
+        float(a) for a in q)
+    return msg
 
 
 def _darr(values: Any) -> array.array[float]:
@@ -206,6 +250,14 @@ class SimNode(Node):
         for name in self.p.obstacles:
             op: ObstacleParams = rosutil.declare_params(self, ObstacleParams, f"obstacle.{name}.")
             obstacles.append((name, op))
+        self.target_names = list(self.p.targets)
+        self.targets: list[tuple[PlanarTarget, TargetMotion]] = []
+        for name in self.target_names:
+            tp: TargetParams = rosutil.declare_params(self, TargetParams, f"target.{name}.")
+            try:
+                self.targets.append(build_target(name, tp))
+            except ValueError as exc:
+                raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
         self.ctp: ContactParams = rosutil.declare_params(self, ContactParams, "contact.")
         self.surfaces: dict[str, SurfaceParams] = {
             name: rosutil.declare_params(self, SurfaceParams, f"contact.surface.{name}.") for name in self.ctp.surfaces}
@@ -269,6 +321,9 @@ class SimNode(Node):
             self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", 10)
             self.depth_pub = self.create_publisher(Image, "camera/depth/image_raw", 10) if self.cp.depth else None
             self.camera_every = max(1, round(self.p.rate_hz / self.cp.rate_hz))
+            # the first target's pose in the camera optical frame, stamped like the image rendered with it
+            self.target_truth_pub = (self.create_publisher(PoseStamped, "ground_truth/object_pose", 10)
+                                     if self.targets else None)
 
         # lockstep hand-over between the command callback (executor thread) and the loop (main thread)
         self._lock = threading.Lock()
@@ -321,6 +376,7 @@ class SimNode(Node):
                 urdf, dt=1.0 / p.rate_hz, gravity=(p.gravity[0], p.gravity[1], p.gravity[2]), command_mode=mode,
                 environment=environment, ft_sensor=ft_sensor,
                 viscous_friction=viscous, coulomb_friction=p.coulomb_friction, obstacles=obs,
+                targets=[t for t, _m in self.targets],
                 velocity_pd_kp=self.vp.kp, velocity_pd_kd=self.vp.kd, initial_position=p.initial_position,
                 initial_velocity=p.initial_velocity,
                 safety=SafetyGains(p.hold_kp, p.hold_kd, p.brake_damping),
@@ -345,6 +401,12 @@ class SimNode(Node):
                     raise ValueError("camera.xyz and camera.rpy need 3 values each")
                 if self.cp.link:
                     sim.link_index(self.cp.link)
+            for t_name, (_t, motion) in zip(self.target_names, self.targets):
+                if motion.link:
+                    try:
+                        sim.link_index(motion.link)
+                    except ValueError as exc:
+                        raise ValueError(f"target.{t_name}.link: {exc}") from exc
         except ValueError as exc:
             sim.close()
             raise rosutil.ParameterError(f"node '{name}': {exc}") from exc
@@ -544,6 +606,7 @@ class SimNode(Node):
         assert self.camera is not None
         cam, cp = self.camera, self.cp
         T = self.sim.camera_pose(cp.link, cp.xyz, cp.rpy)
+        self.place_targets()
         rgb, depth = self.sim.render(cam, T)
         stamp = rosutil.s_to_stamp(self.sim.t)
         frame = "camera_optical"
@@ -562,12 +625,23 @@ class SimNode(Node):
         info.p = np.hstack([cam.K, np.zeros((3, 1))]).reshape(-1).tolist()
         self.info_pub.publish(info)  # first: a node that needs both never sees an image without its intrinsics
         self.image_pub.publish(img)
+        if self.target_truth_pub is not None:
+            self.target_truth_pub.publish(_pose_msg(np.linalg.inv(T) @ self.sim.target_bodies[0].T_world_target,
+                                                    stamp, frame))
         if self.depth_pub is not None:
             d = Image()
             d.header.stamp, d.header.frame_id = stamp, frame
             d.height, d.width, d.encoding, d.is_bigendian, d.step = cam.height, cam.width, "32FC1", 0, 4 * cam.width
             d.data = depth.astype("<f4").tobytes()
             self.depth_pub.publish(d)
+
+    def place_targets(self) -> None:
+        """Put every target where its motion says for the current state (sim time, link poses)."""
+        for (target, motion), bodies in zip(self.targets, self.sim.target_bodies):
+            if motion.link:
+                bodies.set_pose(motion.pose(target.T_world_target, self.sim.t, self.sim.link_pose(motion.link)))
+            elif motion.moving:
+                bodies.set_pose(motion.pose(target.T_world_target, self.sim.t))
 
     def update_diagnostics(self, t_s: float) -> None:
         """Refresh and republish /diagnostics about once per second of sim time (cheap otherwise)."""

@@ -67,6 +67,8 @@ class SimParams:
     clock_every: int = param(0, "publish /clock every N steps (0 = about 100 Hz: round(rate_hz / 100))", low=0,
                              high=1_000_000)
     obstacles: tuple[str, ...] = param((), "names of static obstacles, each configured under obstacle.<name>.*")
+    targets: tuple[str, ...] = param((), "names of visual targets for the camera (coloured discs on a plate), each "
+                                     "configured under target.<name>.*")
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,32 @@ class ObstacleParams:
     size: tuple[float, ...] = param((0.1, 0.1, 0.1), "box full sizes xyz [m]", low=0.0)
     radius: float = param(0.05, "sphere / cylinder radius [m]", low=0.0)
     length: float = param(0.1, "cylinder length [m]", low=0.0)
+
+
+@dataclass(frozen=True)
+class TargetParams:
+    """One visual target (``target.<name>.*``): a plate with coloured discs (``rc2_sim.targets.PlanarTarget``).
+
+    Disc i is the i-th colour of red, green, blue, yellow, magenta, cyan; its top face's centre is the
+    point (x_i, y_i, 0) of the target frame, and the discs face the target frame's +z.
+    """
+
+    link: str = param("", "robot link carrying the target ('' = the world); position/rpy are then in that link")
+    position: tuple[float, ...] = param((0.0, 0.0, 0.0), "target frame origin in the world (or the link) [m]")
+    rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "target frame roll-pitch-yaw in the world (or the link) [rad]")
+    points: tuple[float, ...] = param((0.05, 0.05, -0.05, 0.05, -0.05, -0.05, 0.05, -0.05),
+                                      "disc centres (x, y) in the target frame, flat, 1 to 6 discs [m]")
+    disc_radius: float = param(0.012, "disc radius [m]", low=1e-6)
+    plate_size: tuple[float, ...] = param((0.2, 0.2), "plate full size (x, y) [m] (0 = no plate)", low=0.0)
+    segment: tuple[int, ...] = param((), "indices (i, j) of two discs joined by a dark bar: the segment feature of "
+                                     "003 P10.5 (() = none)", low=0)
+    segment_width: float = param(0.004, "bar width [m]", low=1e-6)
+    velocity: tuple[float, ...] = param((0.0, 0.0, 0.0), "world target: constant velocity of the origin [m/s]")
+    angular_velocity: tuple[float, ...] = param((0.0, 0.0, 0.0), "world target: constant angular velocity, "
+                                                "world axes [rad/s]")
+    amplitude: tuple[float, ...] = param((0.0, 0.0, 0.0), "world target: sinusoidal displacement amplitude "
+                                         "a sin(2 pi f t) [m]")
+    frequency_hz: float = param(0.0, "world target: frequency f of the sinusoid [Hz]", low=0.0)
 
 
 class GraphError(RuntimeError):

@@ -16,6 +16,9 @@ Topics out:
   joint state, with that state's stamp (lockstep): qd = -lambda (L J_c(q))^+ e (IBVS, through the
   image Jacobian of 002 eq. (170)) or J_c(q)^+ v_c (PBVS), J_c the Jacobian of the camera frame
   (``camera_frame`` + ``camera_xyz``/``camera_rpy``); scaled down uniformly to the URDF velocity limits.
+  ``camera_mount: world`` (eye-to-hand): the camera is fixed at ``camera_xyz``/``camera_rpy`` in the
+  world and ``camera_frame`` carries the target; J_c is then the equivalent camera twist relative to
+  the target (``rc2_vision.interaction.fixed_camera_jacobian``), and the same laws apply.
   ``output: joint_torque``: ``effort`` = g(q) + J^T (K_p e - K_d J qd) (PD + gravity, 003 P10.6-10.7)
   with e = s* - s and J = L J_c (IBVS) or e = -[R^T t; theta u] and J = J_c (PBVS), clamped to the URDF
   effort limits; holding is g(q) - hold_damping qd.
@@ -45,10 +48,11 @@ from rc2_core.params import param
 from rc2_sim.camera import pose_matrix
 from rc2_vision.camera_model import Intrinsics, transform_points
 from rc2_vision.control import IBVS, IBVS_MODES, PBVS, PDGravity, pbvs_error
-from rc2_vision.interaction import camera_jacobian
+from rc2_vision.interaction import camera_jacobian, fixed_camera_jacobian
 
 LAWS = ("ibvs", "pbvs")
 OUTPUTS = ("camera_twist", "joint_velocity", "joint_torque")
+CAMERA_MOUNTS = ("hand", "world")
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,8 @@ class VisualServoParams:
     pd_kp: float = param(1.0, "joint_torque: K_p on the visual error (IBVS: normalised features; PBVS: "
                          "[m, rad])", low=0.0)
     pd_kd: float = param(1.0, "joint_torque: K_d on the error rate J qd", low=0.0)
+    pd_kp_angular: float = param(0.0, "joint_torque, PBVS: K_p on the rotation error theta u (0 = pd_kp)", low=0.0)
+    pd_kd_angular: float = param(0.0, "joint_torque, PBVS: K_d on the angular velocity (0 = pd_kd)", low=0.0)
     hold_damping: float = param(1.0, "joint_torque: hold = g(q) - hold_damping qd [N m s/rad]", low=0.0)
     interaction: str = param("desired", "IBVS: L at the current features, the desired ones or their mean",
                              choices=IBVS_MODES)
@@ -88,9 +94,14 @@ class VisualServoParams:
     max_linear: float = param(0.5, "camera twist bound |v| (scaled down uniformly beyond) [m/s]", low=1e-6)
     max_angular: float = param(1.0, "camera twist bound |omega| [rad/s]", low=1e-6)
     robot: str = param("scara", "robot (joint outputs)")
-    camera_frame: str = param("tool", "model frame carrying the camera (joint outputs)")
-    camera_xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame position in camera_frame [m]")
-    camera_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame roll-pitch-yaw in camera_frame [rad]")
+    camera_mount: str = param("hand", "joint outputs: hand (eye-in-hand: the camera rides on camera_frame) or "
+                              "world (eye-to-hand: a fixed camera watches a target carried by camera_frame)",
+                              choices=CAMERA_MOUNTS)
+    camera_frame: str = param("tool", "model frame carrying the camera (hand) or the target (world) (joint outputs)")
+    camera_xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame position in camera_frame (hand) or in "
+                                          "the world (world) [m]")
+    camera_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame roll-pitch-yaw in camera_frame (hand) "
+                                          "or in the world (world) [rad]")
 
 
 def _finite3(v: tuple[float, ...], name: str) -> tuple[float, float, float]:
@@ -162,7 +173,12 @@ class VisualServoNode(Node):
         self.T_camstar_obj = pose_matrix(_finite3(p.desired_pose_xyz, "desired_pose_xyz"),
                                          _finite3(p.desired_pose_rpy, "desired_pose_rpy"))
         self.T_frame_cam = pose_matrix(_finite3(p.camera_xyz, "camera_xyz"), _finite3(p.camera_rpy, "camera_rpy"))
-        self.pd = PDGravity(max(p.pd_kp, 1e-12), max(p.pd_kd, 1e-12))
+        kp, kd = max(p.pd_kp, 1e-12), max(p.pd_kd, 1e-12)
+        if p.law == "pbvs" and (p.pd_kp_angular > 0 or p.pd_kd_angular > 0):
+            kpa, kda = p.pd_kp_angular or kp, p.pd_kd_angular or kd
+            self.pd = PDGravity((kp,) * 3 + (kpa,) * 3, (kd,) * 3 + (kda,) * 3)
+        else:
+            self.pd = PDGravity(kp, kd)
         if p.output != "camera_twist":
             self.model = RobotModel.from_robot(p.robot)
             self.model.frame_id(p.camera_frame)  # raises naming the known frames
@@ -388,8 +404,7 @@ class VisualServoNode(Node):
         g = self.model.gravity(q)
         tau = g - self.p.hold_damping * qd
         if self.usable(t):
-            Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame),
-                                 self.model.fk(q, self.p.camera_frame), self.T_frame_cam)
+            Jc = self.camera_jacobian(q)
             try:
                 if self.p.law == "ibvs":
                     assert self.s is not None
@@ -409,6 +424,14 @@ class VisualServoNode(Node):
                 self.hold(f"Jacobian: {exc}", t)
         return np.clip(tau, -self.tau_lim, self.tau_lim)
 
+    def camera_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """J_c(q): the camera twist (optical axes) per joint velocity; eye-to-hand, the equivalent twist of
+        the fixed camera relative to the carried target (rc2_vision.interaction.fixed_camera_jacobian)."""
+        J, T = self.model.jacobian(q, self.p.camera_frame), self.model.fk(q, self.p.camera_frame)
+        if self.p.camera_mount == "world":
+            return fixed_camera_jacobian(J, T, self.T_frame_cam)
+        return camera_jacobian(J, T, self.T_frame_cam)
+
     def joint_positions(self, msg: JointState) -> np.ndarray:
         names = list(msg.name)
         if len(msg.position) != len(names) or set(self.model.joint_names) - set(names):
@@ -422,8 +445,7 @@ class VisualServoNode(Node):
         zero = np.zeros(self.model.nv)
         if not self.usable(t):
             return zero
-        Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame), self.model.fk(q, self.p.camera_frame),
-                             self.T_frame_cam)
+        Jc = self.camera_jacobian(q)
         try:
             if self.p.law == "ibvs":
                 assert self.s is not None

@@ -57,9 +57,13 @@ def _check_ibvs(res, scenario: str, band: tuple[float, float]) -> tuple[np.ndarr
     js = bag.joint_states("/joint_states")
     feat_ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _ns, m in bag.messages("/vision/features")]
     assert np.all(np.isin(np.array(feat_ns, dtype=np.int64), js.stamp_ns))
-    # the servo answers each state with its stamp (lockstep; the recorder may join a few states late)
+    # the servo answers each state with its stamp (lockstep; the recorder may join a few states late). A
+    # state the simulator republishes while waiting (republish_period_s of wall time: a loaded machine) is
+    # answered again, with the same stamp: the stamps never go back, and each state is answered.
     cmds = bag.messages("/joint_commands")
     cmd_ns = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _ns, m in cmds])
+    assert np.all(np.diff(cmd_ns) >= 0)
+    cmd_ns = np.unique(cmd_ns)
     assert np.array_equal(cmd_ns, js.stamp_ns[np.searchsorted(js.stamp_ns, cmd_ns[0]):][:len(cmd_ns)])
     assert len(cmd_ns) >= len(js.t) - 100
 
@@ -190,3 +194,105 @@ def test_scara_pose_estimation_003_p10_4(run_scenario) -> None:
     last = x_of(poses[-1][1])
     assert np.linalg.norm(last[:3] - X_CO[:3]) < POSE_TOL_M
     assert abs(last[3] - X_CO[3]) < POSE_TOL_RAD
+
+
+# --- fixed_camera_ibvs -----------------------------------------------------------------------------------
+# Eye-to-hand: a camera fixed in the world, the target (a plate with four coloured discs) on scara's tool.
+# Measured ratio to the ideal exponential 0.82-1.00 (the mean-L law, as in scara_ibvs), stop 4 % early.
+FIXED_DECAY_BAND = (0.6, 1.1)
+FIXED_GOAL = np.array([1.2, 0.8, 0.65])  # the tool where the discs project to s* (the scenario's description)
+# The extractor's pose against the simulator's ground truth, every image: measured <= 1.4 mm and <= 2.1 deg
+# (320x240, a 0.12 m square 0.6 m away: discs of ~6 px radius; the tilt is the poorly conditioned part),
+# median 0.24 mm. The tolerances are those, with a margin of about half.
+FIXED_POSE_TOL_M, FIXED_POSE_TOL_DEG = 2e-3, 3.0
+
+
+def _pose(m: object) -> tuple[np.ndarray, np.ndarray]:
+    p, o = m.pose.position, m.pose.orientation  # type: ignore[attr-defined]
+    x, y, z, w = o.x, o.y, o.z, o.w
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array([p.x, p.y, p.z]), R
+
+
+def test_fixed_camera_ibvs_eye_to_hand(run_scenario, tmp_path) -> None:
+    from rc2_vision.pose import rotation_angle
+
+    res = run_scenario("fixed_camera_ibvs")
+    stamps, feats, s_star, sim = _check_ibvs(res, "fixed_camera_ibvs", FIXED_DECAY_BAND)
+    bag = res.bag
+    js = bag.joint_states("/joint_states")
+    T = RobotModel.from_robot("scara").fk(js.position[-1], "tool")
+    assert np.linalg.norm(T[:3, 3] - FIXED_GOAL) < GOAL_TOL_M
+    # the camera did not move (it is fixed); the target did: the tool travelled > 5 cm
+    T0 = RobotModel.from_robot("scara").fk(js.position[0], "tool")
+    assert np.linalg.norm(T0[:3, 3] - FIXED_GOAL) > 0.05
+
+    # vision/object_pose against ground_truth/object_pose, image by image (same stamps)
+    def key(m: object) -> int:
+        return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec  # type: ignore[attr-defined,no-any-return]
+
+    truth = {key(m): _pose(m) for _ns, m in bag.messages("/ground_truth/object_pose")}
+    est = [(key(m), _pose(m)) for _ns, m in bag.messages("/vision/object_pose")]
+    assert len(est) >= 60 and all(k in truth for k, _p in est)
+    dp = [np.linalg.norm(p - truth[k][0]) for k, (p, _R) in est]
+    da = [math.degrees(rotation_angle(R, truth[k][1])) for k, (_p, R) in est]
+    assert max(dp) < FIXED_POSE_TOL_M and max(da) < FIXED_POSE_TOL_DEG, (max(dp), max(da))
+
+    from rc2_bringup.vision_plots import plot_vision
+
+    size = (sim["camera"]["width"], sim["camera"]["height"])
+    pngs, t_plot, uv_plot = plot_vision(res.bag_dir, tmp_path / "plots", s_star, size)
+    assert all(q.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and q.stat().st_size > 10_000 for q in pngs)
+    np.testing.assert_array_equal(t_plot, stamps)
+    np.testing.assert_array_equal(uv_plot.reshape(len(feats), -1), np.array([f for _t0, f in feats]))
+
+
+# --- scara_pbvs_torque -----------------------------------------------------------------------------------
+# PD + gravity PBVS on the torque-controlled scara (003 P10.6-10.7). Oracle: the true camera pose from the
+# forward kinematics of the recorded states, and the Lyapunov function of 003's argument,
+# V = 1/2 qd^T M(q) qd + 1/2 e^T K_p e with e the true pose error: V_dot = -qd^T J^T K_d J qd <= 0.
+# Measured: V falls from 5.73 to 1.1e-3 (J) in 3 s, never rising by more than 3.1e-4 above its running
+# minimum (what the pose estimate's noise, ~0.15 mm, and the 40 ms hold of each image's error feed in);
+# ||e||^2 < 5e-5 from 1.62 s on; the camera ends 1.7 mm from the goal, with g(q) as the torque.
+TORQUE_V_RISE = 1e-3  # [J], three times the measured rise
+TORQUE_V_END_REL = 5e-3  # V(end) / V(0), measured 2e-4
+TORQUE_SETTLED_S = 2.0  # ||e||^2 < 5e-5 from here on (measured from 1.62 s)
+TORQUE_GOAL_TOL_M = 5e-3  # measured 1.7 mm
+
+
+def test_scara_pbvs_torque_pd_gravity(run_scenario) -> None:
+    from rc2_sim.camera import pose_matrix
+    from rc2_vision.control import pbvs_error
+
+    cfg = yaml.safe_load((SCENARIO.parent / "scara_pbvs_torque.yaml").read_text())
+    nodes = {n["name"]: n["parameters"] for n in cfg["nodes"]}
+    servo, plate = nodes["visual_servo"], nodes["sim"]["target"]["plate"]
+    res = run_scenario("scara_pbvs_torque")
+    assert res.returncode == 0, res.stdout
+    js = res.bag.joint_states("/joint_states")
+    model = RobotModel.from_robot("scara")
+    T_wo = pose_matrix(plate["position"], plate["rpy"])
+    T_cso = pose_matrix(servo["desired_pose_xyz"], servo["desired_pose_rpy"])
+    kp = np.array([servo["pd_kp"]] * 3 + [servo["pd_kp_angular"]] * 3)
+    V, E2 = [], []
+    for q, qd in zip(js.position, js.velocity):
+        T_co = np.linalg.inv(model.fk(q, "tool")) @ T_wo
+        tr, tu = pbvs_error(T_co, T_cso)
+        R = (T_cso @ np.linalg.inv(T_co))[:3, :3]
+        e = -np.concatenate([R.T @ tr, tu])
+        V.append(0.5 * qd @ model.inertia(q) @ qd + 0.5 * e @ (kp * e))
+        E2.append(e @ e)
+    V_arr, E2_arr = np.array(V), np.array(E2)
+    assert (V_arr - np.minimum.accumulate(V_arr)).max() < TORQUE_V_RISE
+    assert V_arr[-1] < TORQUE_V_END_REL * V_arr[0]
+    assert E2_arr[0] > 1e-3 and E2_arr[js.t >= TORQUE_SETTLED_S].max() < STOP
+    T = model.fk(js.position[-1], "tool")
+    goal = (T_wo @ np.linalg.inv(T_cso))[:3, 3]
+    assert np.linalg.norm(T[:3, 3] - goal) < TORQUE_GOAL_TOL_M
+    # the commands are efforts within the URDF limits, and at the goal what holds the arm: g(q)
+    cmds = res.bag.messages("/joint_commands")
+    eff = np.array([list(m.effort) for _ns, m in cmds])
+    assert eff.shape[1] == 4 and np.all(np.abs(eff) <= np.asarray(model.effort_limit) + 1e-9)
+    np.testing.assert_allclose(eff[-1], model.gravity(js.position[-1]), atol=5.0)  # measured 2 N m on joint 1

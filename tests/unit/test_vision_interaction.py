@@ -156,6 +156,26 @@ def test_image_jacobian_through_the_scara_arm_is_the_derivative_over_q() -> None
     np.testing.assert_allclose(J, num, atol=DERIV_TOL)
 
 
+def test_eye_to_hand_image_jacobian_is_the_derivative_over_q() -> None:
+    """Fixed camera, target on scara's tool: s_dot = L J_eq(q) qd with J_eq = fixed_camera_jacobian."""
+    model = RobotModel.from_robot("scara")
+    q = np.array([0.3, -0.6, 0.05, 0.4])
+    T_wc = pose_matrix((1.1, 0.7, -0.1), (0.05, 0.03, 0.3))  # below the tool, looking up (optical z ~ world +z)
+    T_tool_target = pose_matrix((0.01, -0.02, 0.01), (0.02, 0.0, 0.1))
+    P_target = np.array([[0.05, 0.05, 0.0], [-0.05, 0.05, 0.0], [-0.05, -0.05, 0.0], [0.05, -0.05, 0.0]])
+
+    def s_of_q(qq: np.ndarray) -> np.ndarray:
+        P = transform_points(model.fk(qq, "tool") @ T_tool_target, P_target)
+        return project_normalized(transform_points(np.linalg.inv(T_wc), P)).reshape(-1)
+
+    Pc = transform_points(np.linalg.inv(T_wc) @ model.fk(q, "tool") @ T_tool_target, P_target)
+    assert np.all(Pc[:, 2] > 0.3)  # in front of the camera
+    Jeq = ia.fixed_camera_jacobian(model.jacobian(q, "tool"), model.fk(q, "tool"), T_wc)
+    J = ia.image_jacobian(ia.points_matrix(project_normalized(Pc), Pc[:, 2]), Jeq)
+    num = np.column_stack([(s_of_q(q + EPS * e) - s_of_q(q - EPS * e)) / (2 * EPS) for e in np.eye(4)])
+    np.testing.assert_allclose(J, num, atol=DERIV_TOL)
+
+
 def test_twist_transform_is_the_adjoint() -> None:
     """X(T_a_b) maps b's body twist to a's: T_a_b exp(xi_b dt) T_a_b^-1 == exp(X xi_b dt)."""
     T_ab = pose_matrix((0.3, -0.2, 0.1), (0.4, 0.2, -0.7))
