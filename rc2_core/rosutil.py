@@ -143,7 +143,8 @@ def _coerce_float_overrides(node: Node, cls: type[Any], prefix: str) -> None:
             continue
         value = overrides[name].value
         d = f.default
-        floaty = isinstance(d, float) or (isinstance(d, tuple) and (not d or isinstance(d[0], float)))
+        floaty = isinstance(d, float) or (isinstance(d, tuple) and (
+            isinstance(d[0], float) if d else _ros_default(d, f.type) == Parameter.Type.DOUBLE_ARRAY))
         if not floaty or isinstance(value, bool):
             continue
         if isinstance(value, int):

@@ -1,10 +1,11 @@
 description: >-
   Eye-in-hand image-based visual servoing on scara (002 §19.2, 003 Problem 10.8 in resolved-velocity
-  form): a camera on the `tool` frame (optical frame = tool frame, z down) looks at four red spheres
-  (radius 0.02 m, a 0.16 m square centred at world (1.2, 0.8, 0)). The camera starts at
-  [x, y, z, alpha] = [1.25, 0.76, 0.6, 0.3] and is driven to [1.2, 0.8, 0.7, 0] where the spheres
-  project to the desired features (pinhole model, 320x240, f = 300 px). feature_extractor finds the
-  four blobs (ordered by angle, then tracked) and the object pose; visual_servo turns
+  form): a camera on the `tool` frame (optical frame = tool frame, z down) looks at a target plate
+  with four coloured discs (red, green, blue, yellow; radius 15 mm, a 0.16 m square centred at world
+  (1.2, 0.8, 0), facing up: the sim node's target.plate). The camera starts at
+  [x, y, z, alpha] = [1.25, 0.76, 0.6, 0.3] and is driven to [1.2, 0.8, 0.7, 0] where the discs
+  project to the desired features (pinhole model, 320x240, f = 300 px). feature_extractor finds one
+  disc per colour (feature order = colour order) and the object pose; visual_servo turns
   qd = -lambda (L J_c(q))^+ (s - s*) (L at the mean of current and desired features, current depths
   from the pose) into velocity commands, one per joint state. With lambda = 1.5 1/s the feature
   error falls by about exp(-1.5 t): to ~1 % in 3 s. Images at 25 Hz of sim time; each image carries
@@ -20,12 +21,14 @@ nodes:
       rate_hz: 500.0
       command_mode: velocity
       initial_position: [-0.20406335748244275, 1.5006889106666443, 0.1, -0.9966255531842017]
-      obstacles: [d0, d1, d2, d3]
-      obstacle:
-        d0: {shape: sphere, position: [1.28, 0.88, 0.0], radius: 0.02}
-        d1: {shape: sphere, position: [1.12, 0.88, 0.0], radius: 0.02}
-        d2: {shape: sphere, position: [1.12, 0.72, 0.0], radius: 0.02}
-        d3: {shape: sphere, position: [1.28, 0.72, 0.0], radius: 0.02}
+      targets: [plate]
+      target:
+        plate:
+          position: [1.2, 0.8, 0.0]
+          rpy: [0.0, 0.0, 0.0]
+          points: [0.08, 0.08, -0.08, 0.08, -0.08, -0.08, 0.08, -0.08]
+          disc_radius: 0.015
+          plate_size: [0.24, 0.24]
       camera:
         enabled: true
         rate_hz: 25.0
@@ -42,10 +45,9 @@ nodes:
   - module: rc2_vision.nodes.feature_extractor_node
     name: feature_extractor
     parameters:
-      colours: [0.8, 0.1, 0.1]
-      blobs_per_colour: 4
+      colours: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0]
       object_points: [0.08, 0.08, -0.08, 0.08, -0.08, -0.08, 0.08, -0.08]
-      disc_radius: 0.0
+      disc_radius: 0.015
   - module: rc2_vision.nodes.visual_servo_node
     name: visual_servo
     joint_states_subscriber: true

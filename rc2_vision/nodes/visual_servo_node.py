@@ -93,6 +93,9 @@ class VisualServoParams:
                                 "zero velocity [s]", low=0.01, high=60.0)
     max_linear: float = param(0.5, "camera twist bound |v| (scaled down uniformly beyond) [m/s]", low=1e-6)
     max_angular: float = param(1.0, "camera twist bound |omega| [rad/s]", low=1e-6)
+    pbvs_hold: str = param("world", "PBVS, joint_velocity: between two images hold the twist fixed in the world "
+                           "(the camera origin keeps moving along the line to the goal while the camera turns) "
+                           "or in the camera frame (its direction turns with the camera)", choices=("world", "camera"))
     robot: str = param("scara", "robot (joint outputs)")
     camera_mount: str = param("hand", "joint outputs: hand (eye-in-hand: the camera rides on camera_frame) or "
                               "world (eye-to-hand: a fixed camera watches a target carried by camera_frame)",
@@ -132,6 +135,8 @@ class VisualServoNode(Node):
         self.pose_t: float | None = None
         self.twist = np.zeros(6)
         self.twist_t: float | None = None
+        self.twist_world: np.ndarray | None = None  # PBVS, pbvs_hold world: the twist in world axes
+        self.twist_world_t: float | None = None  # the image stamp it belongs to
         self.hold_reason = "no features yet"
         self.n_rejected = 0
         self.e2 = math.inf
@@ -424,6 +429,23 @@ class VisualServoNode(Node):
                 self.hold(f"Jacobian: {exc}", t)
         return np.clip(tau, -self.tau_lim, self.tau_lim)
 
+    def held_twist(self, q: np.ndarray, t: float) -> np.ndarray:
+        """PBVS twist for the state at ``t``: the image's twist, rotated into the current camera axes
+        (``pbvs_hold: world``) so that [v; omega] stays constant in the world between images.
+
+        The law makes the camera origin's velocity in the (fixed) desired camera frame -lambda t: a
+        straight line to the goal. Held in camera axes for an image period, the commanded direction
+        would turn with the camera (by omega times the period) and the path would bow out sideways.
+        """
+        if self.p.pbvs_hold == "camera" or self.p.camera_mount == "world" or self.twist_t is None:
+            return self.twist  # (a fixed camera does not turn: nothing to hold)
+        R_wc = self.model.fk(q, self.p.camera_frame)[:3, :3] @ self.T_frame_cam[:3, :3]
+        if self.twist_world_t != self.twist_t:  # the first state of a new image: it fixes the world twist
+            self.twist_world = np.concatenate([R_wc @ self.twist[:3], R_wc @ self.twist[3:]])
+            self.twist_world_t = self.twist_t
+        assert self.twist_world is not None
+        return np.concatenate([R_wc.T @ self.twist_world[:3], R_wc.T @ self.twist_world[3:]])
+
     def camera_jacobian(self, q: np.ndarray) -> np.ndarray:
         """J_c(q): the camera twist (optical axes) per joint velocity; eye-to-hand, the equivalent twist of
         the fixed camera relative to the carried target (rc2_vision.interaction.fixed_camera_jacobian)."""
@@ -451,7 +473,7 @@ class VisualServoNode(Node):
                 assert self.s is not None
                 qd = self.ibvs.joint_velocity(self.s, self.current_depths(t), self.s_star_n, self.Z_star, Jc)
             else:
-                qd = np.linalg.pinv(Jc) @ self.twist
+                qd = np.linalg.pinv(Jc) @ self.held_twist(q, t)
         except (ValueError, np.linalg.LinAlgError) as exc:
             self.hold(f"Jacobian: {exc}", t)
             return zero

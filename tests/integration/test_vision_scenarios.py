@@ -129,10 +129,11 @@ def test_iiwa7_ibvs_full_6dof_camera_motion(run_scenario) -> None:
 
 
 # --- scara_pbvs ------------------------------------------------------------------------------------------
-# Straight-line deviation of the camera's path: the law makes it exact; what remains is the pose estimate's
-# noise on 640x480 renders (~0.3 mm, ~0.1 deg) and the 40 ms hold of each twist while the arm turns. Measured
-# 1.06 mm; issue 13's 1 mm holds for the pure closed loop (tests/unit/test_vision_servo.py), here 2 mm.
-PBVS_LINE_TOL_M = 2e-3
+# Straight-line deviation of the camera's path (the issue's bound): the law makes it exact; what remains is the
+# pose estimate's noise on 640x480 renders of the disc plate (median 0.12 mm, <= 0.4 mm / 0.3 deg) and the
+# 40 ms hold of each twist (held fixed in the world: pbvs_hold). Measured 0.46 mm (0.95 mm with the former
+# red-sphere target, 1.06 mm with the twist held in camera axes).
+PBVS_LINE_TOL_M = 1e-3
 # Distance to the goal against d(0) exp(-lambda t) while it exceeds the estimate's noise: measured 0.75-1.0.
 PBVS_DECAY_BAND = (0.5, 1.1)
 PBVS_NOISE_M = 5e-3

@@ -170,8 +170,8 @@ def test_bad_target_parameters_refuse_to_start() -> None:
     try:
         for params, text in (({"target.t.points": [0.1, 0.2, 0.3]}, "target.t: points needs"),
                              ({"target.t.points": [0.0] * 14}, "1 to 6 discs"),
-                             ({"target.t.segment": [0, 4]}, "segment"),
-                             ({"target.t.segment": [1, 1]}, "segment"),
+                             ({"target.t.segment": [0, 4]}, r"segment \[0, 4\] must name two different"),
+                             ({"target.t.segment": [1, 1]}, r"segment \[1, 1\] must name two different"),
                              ({"target.t.position": [0.0, 1.0]}, "target.t: position needs 3"),
                              ({"target.t.plate_size": [0.1]}, "plate_size"),
                              ({"target.t.disc_radius": 0.0}, "disc_radius"),
