@@ -297,3 +297,40 @@ def test_scara_pbvs_torque_pd_gravity(run_scenario) -> None:
     eff = np.array([list(m.effort) for _ns, m in cmds])
     assert eff.shape[1] == 4 and np.all(np.abs(eff) <= np.asarray(model.effort_limit) + 1e-9)
     np.testing.assert_allclose(eff[-1], model.gravity(js.position[-1]), atol=5.0)  # measured 2 N m on joint 1
+
+
+# --- IBVS with L at the desired features, in the linear regime --------------------------------------------
+# scara_ibvs from 1.4 cm / 2.9 deg off the goal (tool at [1.21, 0.79, 0.68, 0.05]): the feature error of the
+# sampled law (each image's twist held for one camera period T) is e_k = e_0 (1 - lambda T)^k, the exact
+# discretisation of e_dot = -lambda e at the image rate; it lies 0.944 below e_0 exp(-lambda t) at the stop
+# (30 images), which the 10 % would not leave room for. Measured ratio to (1 - lambda T)^k: 0.91-1.00, noise of
+# the disc centroids (~0.1 px) on an error of a few px at the end.
+LINEAR_Q0 = [-0.18493504078086523, 1.526682019916985, 0.18, -1.29174697913612]
+LINEAR_DECAY_TOL = 0.10  # the 10 %
+
+
+def test_scara_ibvs_with_desired_interaction_follows_the_exponential(run_scenario) -> None:
+    cfg = yaml.safe_load(SCENARIO.read_text())
+    servo = next(n for n in cfg["nodes"] if n["name"] == "visual_servo")["parameters"]
+    lam, period = servo["gain"], servo["image_period_s"]
+    f_px = next(n for n in cfg["nodes"] if n["name"] == "sim")["parameters"]["camera"]["fx"]  # = fy
+    s_star = np.array(servo["desired_features"], dtype=float)
+    res = run_scenario("scara_ibvs", duration=1.5, overrides={"visual_servo.interaction": "desired",
+                                                               "sim.initial_position": LINEAR_Q0})
+    assert res.returncode == 0, res.stdout
+    feats = [(_t(m.header.stamp), np.array([[p.x, p.y] for p in m.polygon.points]).reshape(-1))
+             for _ns, m in res.bag.messages("/vision/features")]
+    stamps = np.array([t for t, _f in feats])
+    assert np.allclose(np.diff(stamps), period, atol=1e-6)  # every image, none dropped
+    e = np.array([np.linalg.norm((f - s_star) / f_px) for _t0, f in feats])
+    stop = int(np.argmax(e ** 2 < STOP))
+    assert e[stop] ** 2 < STOP, f"never converged: final ||e||^2 = {e[-1] ** 2}"
+    k = np.arange(stop)
+    ratio = e[:stop] / (e[0] * (1.0 - lam * period) ** k)
+    assert np.abs(ratio - 1.0).max() < LINEAR_DECAY_TOL, ratio
+    # the stop comes when the sampled exponential says: ln(||e0||^2 / STOP) / (-2 ln(1 - lambda T)) images
+    k_ideal = math.log(e[0] ** 2 / STOP) / (-2.0 * math.log(1.0 - lam * period))
+    assert abs(stop - k_ideal) <= 2.0
+    # and the servo then holds: zero twist, "converged"
+    diag = [s.message for _ns, m in res.bag.messages("/diagnostics") for s in m.status if s.name == "visual_servo"]
+    assert "hold: converged" in diag
