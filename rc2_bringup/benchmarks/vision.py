@@ -130,7 +130,8 @@ def bench_lockstep(scenario: str = "scara_ibvs") -> dict[str, float] | None:
 
     proc = subprocess.run([sys.executable, "-m", "rc2_bringup.cli", "launch", scenario, "--no-record"],
                           capture_output=True, text=True, timeout=300, check=False)
-    m = re.search(r"sim time ([\d.]+) s after ([\d.]+) s wall, ([\d.]+)x real time", proc.stdout + proc.stderr)
+    # "duration reached: sim time 3.000 s after 35.11 s wall, real-time factor 0.104"
+    m = re.search(r"sim time ([\d.]+) s after ([\d.]+) s wall, real-time factor ([\d.]+)", proc.stdout + proc.stderr)
     if proc.returncode != 0 or m is None:
         sys.stdout.write(f"  lockstep run of {scenario} failed (exit {proc.returncode})\n")
         return None

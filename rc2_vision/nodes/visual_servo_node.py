@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, JointState
 
@@ -154,7 +155,9 @@ class VisualServoNode(Node):
         self.pending_since = 0.0  # wall time [s]
         self.deferred: PolygonStamped | None = None  # features that came before the first CameraInfo
         if self.p.image_period_s > 0:
-            self.create_timer(0.05, self.check_pending)
+            # wall time (steady): under use_sim_time a ROS-time timer would never fire while the simulator
+            # waits for this very answer (sim time stands still until the state is answered)
+            self.create_timer(0.05, self.check_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _build(self) -> None:
         p = self.p
@@ -341,11 +344,13 @@ class VisualServoNode(Node):
 
     def on_state(self, msg: JointState) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
+        again = self.pending is not None and self.pending.header.stamp == msg.header.stamp
         self.pending = None  # a newer state: the old one was answered or given up by the simulator
         seen = self.s_t if self.p.law == "ibvs" else self.pose_t
         if self._image_state(t) and (seen is None or abs(seen - t) > 1e-7):
             self.pending = msg  # answered by on_features / on_pose when the image of this state is processed
-            self.pending_since = time.monotonic()
+            if not again:  # the simulator asking again for the same state does not restart the image wait
+                self.pending_since = time.monotonic()
             return
         self.answer(msg)
 
