@@ -670,3 +670,87 @@ entries:
   code: rc2_control.laws.adaptive.Adaptive
   test: tests/unit/test_laws.py::test_adaptive_estimates_an_unknown_tip_payload
   scenario: config/scenarios/planar_2r_adaptive_payload.yaml
+- item: 002 eq. (160)
+  title: Thin-lens relation 1/Z + 1/z = 1/lambda (image and object distances).
+  code: rc2_vision.camera_model.thin_lens_image_distance
+  test: tests/unit/test_vision_pose.py::test_thin_lens_relation_002_eq_160
+- item: 002 eqs. (161)-(162)
+  title: Pinhole projection and its inverse with CameraInfo intrinsics; image-coordinate scaling.
+  code: rc2_vision.camera_model.Intrinsics
+  test: tests/unit/test_vision_pose.py::test_pinhole_intrinsics_match_the_simulator_camera_and_invert
+- item: 002 eqs. (161)-(162)
+  title: Rendered disc targets appear where the pinhole model projects them (< 0.5 px), moving or on a link.
+  code: rc2_sim.targets.TargetMotion
+  test: tests/node/test_vision_targets.py::test_a_moving_target_is_rendered_where_its_motion_puts_it
+- item: 002 eqs. (165)-(166)
+  title: Interaction matrix of a point feature (normalised coordinates, depth Z), stacked for several points.
+  code: rc2_vision.interaction.points_matrix
+  test: tests/unit/test_vision_interaction.py::test_point_matrix_is_the_derivative_of_the_normalised_projection
+- item: 002 eq. (167)
+  title: Interaction matrix of the distance between two image points.
+  code: rc2_vision.interaction.distance_matrix
+  test: tests/unit/test_vision_interaction.py::test_distance_matrix_is_002_eq_167_and_the_derivative
+- item: 002 eq. (168)
+  title: Image moments m_ij of a region and of a point set, with their interaction matrix.
+  code: rc2_vision.interaction.moment_matrix
+  test: tests/unit/test_vision_interaction.py::test_moment_matrix_is_the_derivative_of_the_point_moments
+- item: 002 eqs. (169)-(170)
+  title: Image Jacobian J = L J_c(q) of an eye-in-hand camera on a robot frame.
+  code: rc2_vision.interaction.image_jacobian
+  test: tests/unit/test_vision_interaction.py::test_image_jacobian_through_the_scara_arm_is_the_derivative_over_q
+- item: 002 eqs. (169)-(170)
+  title: Eye-to-hand image Jacobian L J_eq(q), fixed camera watching a target on the arm.
+  code: rc2_vision.interaction.fixed_camera_jacobian
+  test: tests/unit/test_vision_interaction.py::test_eye_to_hand_image_jacobian_is_the_derivative_over_q
+  scenario: config/scenarios/fixed_camera_ibvs.yaml
+- item: 002 eq. (171)
+  title: IBVS as resolved velocity, v = -lambda L^+ (s - s*) with L at the current, desired or mean features.
+  code: rc2_vision.control.IBVS
+  test: tests/integration/test_vision_scenarios.py::test_scara_ibvs_with_desired_interaction_follows_the_exponential
+  scenario: config/scenarios/scara_ibvs.yaml
+- item: 002 §19.2
+  title: Eye-in-hand IBVS on scara from rendered images, feature error decaying as exp(-lambda t).
+  code: rc2_vision.nodes.visual_servo_node.VisualServoNode
+  test: tests/integration/test_vision_scenarios.py::test_scara_ibvs_converges_exponentially_on_rendered_images
+  scenario: config/scenarios/scara_ibvs.yaml
+- item: 002 §19.2
+  title: Eye-to-hand IBVS, a fixed camera and a disc target carried by scara's tool.
+  code: rc2_vision.nodes.visual_servo_node.VisualServoNode.camera_jacobian
+  test: tests/integration/test_vision_scenarios.py::test_fixed_camera_ibvs_eye_to_hand
+  scenario: config/scenarios/fixed_camera_ibvs.yaml
+- item: 002 §19.2
+  title: IBVS with a full 6-DOF camera motion on the 7-joint iiwa7.
+  code: rc2_vision.control.IBVS.joint_velocity
+  test: tests/integration/test_vision_scenarios.py::test_iiwa7_ibvs_full_6dof_camera_motion
+  scenario: config/scenarios/iiwa7_ibvs.yaml
+- item: 002 eqs. (172)-(173)
+  title: Task sequencing of two visual tasks, the second in the null space of the first.
+  code: rc2_vision.control.task_sequencing
+  test: tests/unit/test_vision_servo.py::test_task_sequencing_regulates_the_centroid_first_002_eqs_172_173
+- item: 003 Problem 10.1
+  title: Pose from four coplanar points, homography by SVD and the closest rotation (Procrustes, S10.1).
+  code: rc2_vision.pose.pose_from_coplanar_points
+  test: tests/unit/test_vision_pose.py::test_pose_from_coplanar_points_agrees_with_opencv_solvepnp_on_noisy_points
+- item: 003 Problem 10.4
+  title: Iterative pose estimation with the inverse image Jacobian, two point features.
+  code: rc2_vision.pose.IterativePoseEstimator
+  test: tests/integration/test_vision_scenarios.py::test_scara_pose_estimation_003_p10_4
+  scenario: config/scenarios/scara_pose_estimation.yaml
+- item: 003 Problem 10.5
+  title: Iterative pose estimation from a segment feature [x_m, y_m, L, alpha], on a rendered segment target.
+  code: rc2_vision.pose.IterativePoseEstimator
+  test: tests/unit/test_vision_render.py::test_003_p10_4_p10_5_estimation_on_a_rendered_image
+- item: 003 Problem 10.6
+  title: IBVS with PD + gravity compensation for a torque-controlled arm.
+  code: rc2_vision.control.PDGravity
+  test: tests/unit/test_vision_servo.py::test_scara_pd_plus_gravity_visual_servoing_003_p10_6_p10_7
+- item: 003 Problem 10.7
+  title: PBVS with PD + gravity compensation (diagonal gains) on the torque-controlled scara.
+  code: rc2_vision.control.PDGravity
+  test: tests/integration/test_vision_scenarios.py::test_scara_pbvs_torque_pd_gravity
+  scenario: config/scenarios/scara_pbvs_torque.yaml
+- item: 003 Problem 10.8
+  title: PBVS as resolved velocity, the camera moving on a straight line to the goal.
+  code: rc2_vision.control.PBVS
+  test: tests/integration/test_vision_scenarios.py::test_scara_pbvs_moves_the_camera_on_a_straight_line
+  scenario: config/scenarios/scara_pbvs.yaml
