@@ -1,8 +1,9 @@
 description: >-
   Eye-in-hand image-based visual servoing with a full 6-DOF camera motion (002 §19.2): the camera on
-  iiwa7's `tool` flange (optical frame = flange frame) looks down at four red spheres (radius
-  0.015 m, a 0.16 m square on the plane z = 0 below the goal). The goal configuration
-  q* = [0, 0.5, 0, -1.5, 0, 1.15, 0] (camera 0.436 m above the spheres) defines the desired
+  iiwa7's `tool` flange (optical frame = flange frame) looks down at the sim's disc plate
+  (red, green, blue, yellow discs of radius 15 mm, a 0.16 m square on the plane z = 0 below the
+  goal; one disc per colour, feature order = colour order). The goal configuration
+  q* = [0, 0.5, 0, -1.5, 0, 1.15, 0] (camera 0.436 m above the discs) defines the desired
   features; the arm starts at q* + [0.12, -0.08, 0.1, 0.12, -0.1, 0.08, 0.3], a camera offset in all
   six directions (translation and tilt and a turn about the optical axis). visual_servo commands
   qd = -lambda (L J_c(q))^+ (s - s*) (7 joints, the pseudo-inverse resolves the redundancy; L at the
@@ -19,12 +20,14 @@ nodes:
       rate_hz: 500.0
       command_mode: velocity
       initial_position: [0.12, 0.42, 0.1, -1.38, -0.1, 1.23, 0.3]
-      obstacles: [d0, d1, d2, d3]
-      obstacle:
-        d0: {shape: sphere, position: [0.6440183837757559, 0.08, 0.0], radius: 0.015}
-        d1: {shape: sphere, position: [0.48401838377575596, 0.08, 0.0], radius: 0.015}
-        d2: {shape: sphere, position: [0.48401838377575596, -0.08, 0.0], radius: 0.015}
-        d3: {shape: sphere, position: [0.6440183837757559, -0.08, 0.0], radius: 0.015}
+      targets: [plate]
+      target:
+        plate:
+          position: [0.5640183837757559, 0.0, 0.0]
+          rpy: [0.0, 0.0, 0.0]
+          points: [-0.08, -0.08, 0.08, -0.08, 0.08, 0.08, -0.08, 0.08]
+          disc_radius: 0.015
+          plate_size: [0.24, 0.24]
       camera:
         enabled: true
         rate_hz: 25.0
@@ -41,10 +44,9 @@ nodes:
   - module: rc2_vision.nodes.feature_extractor_node
     name: feature_extractor
     parameters:
-      colours: [0.8, 0.1, 0.1]
-      blobs_per_colour: 4
+      colours: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0]
       object_points: [-0.08, -0.08, 0.08, -0.08, 0.08, 0.08, -0.08, 0.08]
-      disc_radius: 0.0
+      disc_radius: 0.015
   - module: rc2_vision.nodes.visual_servo_node
     name: visual_servo
     joint_states_subscriber: true

@@ -111,7 +111,7 @@ def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp
 # linear regime more than scara's 4-DOF one); the band leaves 15 % above that.
 IIWA_DECAY_BAND = (0.8, 1.25)
 IIWA_Q_GOAL = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.15, 0.0])
-IIWA_GOAL_RAD = math.radians(1.0)  # measured 0.08 deg at the stop
+IIWA_GOAL_RAD = math.radians(1.0)  # measured 0.17 deg at the stop (0.08 deg with the former sphere target)
 
 
 def test_iiwa7_ibvs_full_6dof_camera_motion(run_scenario) -> None:
