@@ -24,7 +24,7 @@ from sensor_msgs.msg import Image, JointState
 from rc2_control.model import RobotModel
 from rc2_core import rosutil
 from rc2_sim.camera import PinholeCamera, pose_matrix
-from rc2_sim.nodes.sim_node import SimNode, spin
+from rc2_sim.nodes.sim_node import SimNode, spin, validate_parameters
 from rc2_sim.targets import DISC_COLOURS
 from rc2_vision.features import BlobDetector, colours_from_rgba
 from tests.support import PrivateRos, closing_factory, domain_id, use_domain, waiter
@@ -184,3 +184,13 @@ def test_bad_target_parameters_refuse_to_start() -> None:
                         parameter_overrides=[Parameter(k, value=v) for k, v in (base | params).items()])
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_the_launcher_check_names_a_target_list_of_the_wrong_length() -> None:
+    """``validate_parameters`` (run by rc2 launch before anything starts) on the flat scenario parameters."""
+    for params, text in (({"targets": ["p"], "target.p.position": [1.0, 2.0]}, "'target.p.position' needs 3"),
+                         ({"targets": ["p"], "target.p.plate_size": [0.1, 0.1, 0.1]}, "'target.p.plate_size' needs 2"),
+                         ({"targets": ["p"], "target.p.points": [0.1, 0.2, 0.3]}, "'target.p.points' needs")):
+        with pytest.raises(ValueError, match=text):
+            validate_parameters(params, JOINTS)
+    validate_parameters({"targets": ["p"], "target.p.position": [1.0, 2.0, 3.0], "target.p.points": SQUARE}, JOINTS)
