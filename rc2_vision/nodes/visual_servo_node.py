@@ -39,7 +39,8 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, JointState
 
