@@ -16,6 +16,9 @@ Topics out:
   joint state, with that state's stamp (lockstep): qd = -lambda (L J_c(q))^+ e (IBVS, through the
   image Jacobian of 002 eq. (170)) or J_c(q)^+ v_c (PBVS), J_c the Jacobian of the camera frame
   (``camera_frame`` + ``camera_xyz``/``camera_rpy``); scaled down uniformly to the URDF velocity limits.
+  ``camera_mount: world`` (eye-to-hand): the camera is fixed at ``camera_xyz``/``camera_rpy`` in the
+  world and ``camera_frame`` carries the target; J_c is then the equivalent camera twist relative to
+  the target (``rc2_vision.interaction.fixed_camera_jacobian``), and the same laws apply.
   ``output: joint_torque``: ``effort`` = g(q) + J^T (K_p e - K_d J qd) (PD + gravity, 003 P10.6-10.7)
   with e = s* - s and J = L J_c (IBVS) or e = -[R^T t; theta u] and J = J_c (PBVS), clamped to the URDF
   effort limits; holding is g(q) - hold_damping qd.
@@ -36,6 +39,8 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PolygonStamped, PoseStamped, TwistStamped
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, JointState
 
@@ -45,10 +50,11 @@ from rc2_core.params import param
 from rc2_sim.camera import pose_matrix
 from rc2_vision.camera_model import Intrinsics, transform_points
 from rc2_vision.control import IBVS, IBVS_MODES, PBVS, PDGravity, pbvs_error
-from rc2_vision.interaction import camera_jacobian
+from rc2_vision.interaction import camera_jacobian, fixed_camera_jacobian
 
 LAWS = ("ibvs", "pbvs")
 OUTPUTS = ("camera_twist", "joint_velocity", "joint_torque")
+CAMERA_MOUNTS = ("hand", "world")
 
 
 @dataclass(frozen=True)
@@ -62,6 +68,8 @@ class VisualServoParams:
     pd_kp: float = param(1.0, "joint_torque: K_p on the visual error (IBVS: normalised features; PBVS: "
                          "[m, rad])", low=0.0)
     pd_kd: float = param(1.0, "joint_torque: K_d on the error rate J qd", low=0.0)
+    pd_kp_angular: float = param(0.0, "joint_torque, PBVS: K_p on the rotation error theta u (0 = pd_kp)", low=0.0)
+    pd_kd_angular: float = param(0.0, "joint_torque, PBVS: K_d on the angular velocity (0 = pd_kd)", low=0.0)
     hold_damping: float = param(1.0, "joint_torque: hold = g(q) - hold_damping qd [N m s/rad]", low=0.0)
     interaction: str = param("desired", "IBVS: L at the current features, the desired ones or their mean",
                              choices=IBVS_MODES)
@@ -87,10 +95,18 @@ class VisualServoParams:
                                 "zero velocity [s]", low=0.01, high=60.0)
     max_linear: float = param(0.5, "camera twist bound |v| (scaled down uniformly beyond) [m/s]", low=1e-6)
     max_angular: float = param(1.0, "camera twist bound |omega| [rad/s]", low=1e-6)
+    pbvs_hold: str = param("world", "PBVS, joint_velocity: between two images hold the twist fixed in the world "
+                           "(the camera origin keeps moving along the line to the goal while the camera turns) "
+                           "or in the camera frame (its direction turns with the camera)", choices=("world", "camera"))
     robot: str = param("scara", "robot (joint outputs)")
-    camera_frame: str = param("tool", "model frame carrying the camera (joint outputs)")
-    camera_xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame position in camera_frame [m]")
-    camera_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame roll-pitch-yaw in camera_frame [rad]")
+    camera_mount: str = param("hand", "joint outputs: hand (eye-in-hand: the camera rides on camera_frame) or "
+                              "world (eye-to-hand: a fixed camera watches a target carried by camera_frame)",
+                              choices=CAMERA_MOUNTS)
+    camera_frame: str = param("tool", "model frame carrying the camera (hand) or the target (world) (joint outputs)")
+    camera_xyz: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame position in camera_frame (hand) or in "
+                                          "the world (world) [m]")
+    camera_rpy: tuple[float, ...] = param((0.0, 0.0, 0.0), "optical frame roll-pitch-yaw in camera_frame (hand) "
+                                          "or in the world (world) [rad]")
 
 
 def _finite3(v: tuple[float, ...], name: str) -> tuple[float, float, float]:
@@ -121,6 +137,8 @@ class VisualServoNode(Node):
         self.pose_t: float | None = None
         self.twist = np.zeros(6)
         self.twist_t: float | None = None
+        self.twist_world: np.ndarray | None = None  # PBVS, pbvs_hold world: the twist in world axes
+        self.twist_world_t: float | None = None  # the image stamp it belongs to
         self.hold_reason = "no features yet"
         self.n_rejected = 0
         self.e2 = math.inf
@@ -138,7 +156,9 @@ class VisualServoNode(Node):
         self.pending_since = 0.0  # wall time [s]
         self.deferred: PolygonStamped | None = None  # features that came before the first CameraInfo
         if self.p.image_period_s > 0:
-            self.create_timer(0.05, self.check_pending)
+            # wall time (steady): under use_sim_time a ROS-time timer would never fire while the simulator
+            # waits for this very answer (sim time stands still until the state is answered)
+            self.create_timer(0.05, self.check_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _build(self) -> None:
         p = self.p
@@ -162,7 +182,12 @@ class VisualServoNode(Node):
         self.T_camstar_obj = pose_matrix(_finite3(p.desired_pose_xyz, "desired_pose_xyz"),
                                          _finite3(p.desired_pose_rpy, "desired_pose_rpy"))
         self.T_frame_cam = pose_matrix(_finite3(p.camera_xyz, "camera_xyz"), _finite3(p.camera_rpy, "camera_rpy"))
-        self.pd = PDGravity(max(p.pd_kp, 1e-12), max(p.pd_kd, 1e-12))
+        kp, kd = max(p.pd_kp, 1e-12), max(p.pd_kd, 1e-12)
+        if p.law == "pbvs" and (p.pd_kp_angular > 0 or p.pd_kd_angular > 0):
+            kpa, kda = p.pd_kp_angular or kp, p.pd_kd_angular or kd
+            self.pd = PDGravity((kp,) * 3 + (kpa,) * 3, (kd,) * 3 + (kda,) * 3)
+        else:
+            self.pd = PDGravity(kp, kd)
         if p.output != "camera_twist":
             self.model = RobotModel.from_robot(p.robot)
             self.model.frame_id(p.camera_frame)  # raises naming the known frames
@@ -320,11 +345,13 @@ class VisualServoNode(Node):
 
     def on_state(self, msg: JointState) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
+        again = self.pending is not None and self.pending.header.stamp == msg.header.stamp
         self.pending = None  # a newer state: the old one was answered or given up by the simulator
         seen = self.s_t if self.p.law == "ibvs" else self.pose_t
         if self._image_state(t) and (seen is None or abs(seen - t) > 1e-7):
             self.pending = msg  # answered by on_features / on_pose when the image of this state is processed
-            self.pending_since = time.monotonic()
+            if not again:  # the simulator asking again for the same state does not restart the image wait
+                self.pending_since = time.monotonic()
             return
         self.answer(msg)
 
@@ -388,8 +415,7 @@ class VisualServoNode(Node):
         g = self.model.gravity(q)
         tau = g - self.p.hold_damping * qd
         if self.usable(t):
-            Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame),
-                                 self.model.fk(q, self.p.camera_frame), self.T_frame_cam)
+            Jc = self.camera_jacobian(q)
             try:
                 if self.p.law == "ibvs":
                     assert self.s is not None
@@ -409,6 +435,31 @@ class VisualServoNode(Node):
                 self.hold(f"Jacobian: {exc}", t)
         return np.clip(tau, -self.tau_lim, self.tau_lim)
 
+    def held_twist(self, q: np.ndarray, t: float) -> np.ndarray:
+        """PBVS twist for the state at ``t``: the image's twist, rotated into the current camera axes
+        (``pbvs_hold: world``) so that [v; omega] stays constant in the world between images.
+
+        The law makes the camera origin's velocity in the (fixed) desired camera frame -lambda t: a
+        straight line to the goal. Held in camera axes for an image period, the commanded direction
+        would turn with the camera (by omega times the period) and the path would bow out sideways.
+        """
+        if self.p.pbvs_hold == "camera" or self.p.camera_mount == "world" or self.twist_t is None:
+            return self.twist  # (a fixed camera does not turn: nothing to hold)
+        R_wc = self.model.fk(q, self.p.camera_frame)[:3, :3] @ self.T_frame_cam[:3, :3]
+        if self.twist_world_t != self.twist_t:  # the first state of a new image: it fixes the world twist
+            self.twist_world = np.concatenate([R_wc @ self.twist[:3], R_wc @ self.twist[3:]])
+            self.twist_world_t = self.twist_t
+        assert self.twist_world is not None
+        return np.concatenate([R_wc.T @ self.twist_world[:3], R_wc.T @ self.twist_world[3:]])
+
+    def camera_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """J_c(q): the camera twist (optical axes) per joint velocity; eye-to-hand, the equivalent twist of
+        the fixed camera relative to the carried target (rc2_vision.interaction.fixed_camera_jacobian)."""
+        J, T = self.model.jacobian(q, self.p.camera_frame), self.model.fk(q, self.p.camera_frame)
+        if self.p.camera_mount == "world":
+            return fixed_camera_jacobian(J, T, self.T_frame_cam)
+        return camera_jacobian(J, T, self.T_frame_cam)
+
     def joint_positions(self, msg: JointState) -> np.ndarray:
         names = list(msg.name)
         if len(msg.position) != len(names) or set(self.model.joint_names) - set(names):
@@ -422,14 +473,13 @@ class VisualServoNode(Node):
         zero = np.zeros(self.model.nv)
         if not self.usable(t):
             return zero
-        Jc = camera_jacobian(self.model.jacobian(q, self.p.camera_frame), self.model.fk(q, self.p.camera_frame),
-                             self.T_frame_cam)
+        Jc = self.camera_jacobian(q)
         try:
             if self.p.law == "ibvs":
                 assert self.s is not None
                 qd = self.ibvs.joint_velocity(self.s, self.current_depths(t), self.s_star_n, self.Z_star, Jc)
             else:
-                qd = np.linalg.pinv(Jc) @ self.twist
+                qd = np.linalg.pinv(Jc) @ self.held_twist(q, t)
         except (ValueError, np.linalg.LinAlgError) as exc:
             self.hold(f"Jacobian: {exc}", t)
             return zero

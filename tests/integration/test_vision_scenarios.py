@@ -57,9 +57,13 @@ def _check_ibvs(res, scenario: str, band: tuple[float, float]) -> tuple[np.ndarr
     js = bag.joint_states("/joint_states")
     feat_ns = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _ns, m in bag.messages("/vision/features")]
     assert np.all(np.isin(np.array(feat_ns, dtype=np.int64), js.stamp_ns))
-    # the servo answers each state with its stamp (lockstep; the recorder may join a few states late)
+    # the servo answers each state with its stamp (lockstep; the recorder may join a few states late). A
+    # state the simulator republishes while waiting (republish_period_s of wall time: a loaded machine) is
+    # answered again, with the same stamp: the stamps never go back, and each state is answered.
     cmds = bag.messages("/joint_commands")
     cmd_ns = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _ns, m in cmds])
+    assert np.all(np.diff(cmd_ns) >= 0)
+    cmd_ns = np.unique(cmd_ns)
     assert np.array_equal(cmd_ns, js.stamp_ns[np.searchsorted(js.stamp_ns, cmd_ns[0]):][:len(cmd_ns)])
     assert len(cmd_ns) >= len(js.t) - 100
 
@@ -107,7 +111,7 @@ def test_scara_ibvs_converges_exponentially_on_rendered_images(run_scenario, tmp
 # linear regime more than scara's 4-DOF one); the band leaves 15 % above that.
 IIWA_DECAY_BAND = (0.8, 1.25)
 IIWA_Q_GOAL = np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.15, 0.0])
-IIWA_GOAL_RAD = math.radians(1.0)  # measured 0.08 deg at the stop
+IIWA_GOAL_RAD = math.radians(1.0)  # measured 0.17 deg at the stop (0.08 deg with the former sphere target)
 
 
 def test_iiwa7_ibvs_full_6dof_camera_motion(run_scenario) -> None:
@@ -125,10 +129,11 @@ def test_iiwa7_ibvs_full_6dof_camera_motion(run_scenario) -> None:
 
 
 # --- scara_pbvs ------------------------------------------------------------------------------------------
-# Straight-line deviation of the camera's path: the law makes it exact; what remains is the pose estimate's
-# noise on 640x480 renders (~0.3 mm, ~0.1 deg) and the 40 ms hold of each twist while the arm turns. Measured
-# 1.06 mm; issue 13's 1 mm holds for the pure closed loop (tests/unit/test_vision_servo.py), here 2 mm.
-PBVS_LINE_TOL_M = 2e-3
+# Straight-line deviation of the camera's path (the issue's bound): the law makes it exact; what remains is the
+# pose estimate's noise on 640x480 renders of the disc plate (median 0.12 mm, <= 0.4 mm / 0.3 deg) and the
+# 40 ms hold of each twist (held fixed in the world: pbvs_hold). Measured 0.46 mm (0.95 mm with the former
+# red-sphere target, 1.06 mm with the twist held in camera axes).
+PBVS_LINE_TOL_M = 1e-3
 # Distance to the goal against d(0) exp(-lambda t) while it exceeds the estimate's noise: measured 0.75-1.0.
 PBVS_DECAY_BAND = (0.5, 1.1)
 PBVS_NOISE_M = 5e-3
@@ -175,7 +180,17 @@ def test_scara_pose_estimation_003_p10_4(run_scenario) -> None:
     js = res.bag.joint_states("/joint_states")
     assert np.abs(js.position - js.position[0]).max() < 1e-9  # exact gravity compensation: the camera is still
     poses = res.bag.messages("/vision/object_pose")
-    assert len(poses) >= 20
+    # Images rendered before the extractor's subscription was matched are lost (the simulator waits for the
+    # lockstep controller only, and this scenario has no servo waiting for features); from the first one it
+    # processed on, every image has its pose, and at least 0.4 s of warm-started images follow.
+    def ns(m: object) -> int:
+        return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec  # type: ignore[attr-defined,no-any-return]
+
+    pose_ns = np.array([ns(m) for _t, m in poses])
+    truth_ns = np.array([ns(m) for _t, m in res.bag.messages("/ground_truth/object_pose")])
+    assert len(pose_ns) >= 10
+    np.testing.assert_array_equal(pose_ns, truth_ns[truth_ns >= pose_ns[0]][:len(pose_ns)])
+    assert len(pose_ns) >= len(truth_ns[truth_ns >= pose_ns[0]]) - 1  # the last image may end with the run
 
     def x_of(m: object) -> np.ndarray:
         p, o = m.pose.position, m.pose.orientation  # type: ignore[attr-defined]
@@ -190,3 +205,142 @@ def test_scara_pose_estimation_003_p10_4(run_scenario) -> None:
     last = x_of(poses[-1][1])
     assert np.linalg.norm(last[:3] - X_CO[:3]) < POSE_TOL_M
     assert abs(last[3] - X_CO[3]) < POSE_TOL_RAD
+
+
+# --- fixed_camera_ibvs -----------------------------------------------------------------------------------
+# Eye-to-hand: a camera fixed in the world, the target (a plate with four coloured discs) on scara's tool.
+# Measured ratio to the ideal exponential 0.82-1.00 (the mean-L law, as in scara_ibvs), stop 4 % early.
+FIXED_DECAY_BAND = (0.6, 1.1)
+FIXED_GOAL = np.array([1.2, 0.8, 0.65])  # the tool where the discs project to s* (the scenario's description)
+# The extractor's pose against the simulator's ground truth, every image: measured <= 1.4 mm and <= 2.1 deg
+# (320x240, a 0.12 m square 0.6 m away: discs of ~6 px radius; the tilt is the poorly conditioned part),
+# median 0.24 mm. The tolerances are those, with a margin of about half.
+FIXED_POSE_TOL_M, FIXED_POSE_TOL_DEG = 2e-3, 3.0
+
+
+def _pose(m: object) -> tuple[np.ndarray, np.ndarray]:
+    p, o = m.pose.position, m.pose.orientation  # type: ignore[attr-defined]
+    x, y, z, w = o.x, o.y, o.z, o.w
+    R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                  [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                  [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array([p.x, p.y, p.z]), R
+
+
+def test_fixed_camera_ibvs_eye_to_hand(run_scenario, tmp_path) -> None:
+    from rc2_vision.pose import rotation_angle
+
+    res = run_scenario("fixed_camera_ibvs")
+    stamps, feats, s_star, sim = _check_ibvs(res, "fixed_camera_ibvs", FIXED_DECAY_BAND)
+    bag = res.bag
+    js = bag.joint_states("/joint_states")
+    T = RobotModel.from_robot("scara").fk(js.position[-1], "tool")
+    assert np.linalg.norm(T[:3, 3] - FIXED_GOAL) < GOAL_TOL_M
+    # the camera did not move (it is fixed); the target did: the tool travelled > 5 cm
+    T0 = RobotModel.from_robot("scara").fk(js.position[0], "tool")
+    assert np.linalg.norm(T0[:3, 3] - FIXED_GOAL) > 0.05
+
+    # vision/object_pose against ground_truth/object_pose, image by image (same stamps)
+    def key(m: object) -> int:
+        return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec  # type: ignore[attr-defined,no-any-return]
+
+    truth = {key(m): _pose(m) for _ns, m in bag.messages("/ground_truth/object_pose")}
+    est = [(key(m), _pose(m)) for _ns, m in bag.messages("/vision/object_pose")]
+    assert len(est) >= 60 and all(k in truth for k, _p in est)
+    dp = [np.linalg.norm(p - truth[k][0]) for k, (p, _R) in est]
+    da = [math.degrees(rotation_angle(R, truth[k][1])) for k, (_p, R) in est]
+    assert max(dp) < FIXED_POSE_TOL_M and max(da) < FIXED_POSE_TOL_DEG, (max(dp), max(da))
+
+    from rc2_bringup.vision_plots import plot_vision
+
+    size = (sim["camera"]["width"], sim["camera"]["height"])
+    pngs, t_plot, uv_plot = plot_vision(res.bag_dir, tmp_path / "plots", s_star, size)
+    assert all(q.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and q.stat().st_size > 10_000 for q in pngs)
+    np.testing.assert_array_equal(t_plot, stamps)
+    np.testing.assert_array_equal(uv_plot.reshape(len(feats), -1), np.array([f for _t0, f in feats]))
+
+
+# --- scara_pbvs_torque -----------------------------------------------------------------------------------
+# PD + gravity PBVS on the torque-controlled scara (003 P10.6-10.7). Oracle: the true camera pose from the
+# forward kinematics of the recorded states, and the Lyapunov function of 003's argument,
+# V = 1/2 qd^T M(q) qd + 1/2 e^T K_p e with e the true pose error: V_dot = -qd^T J^T K_d J qd <= 0.
+# Measured: V falls from 5.73 to 1.1e-3 (J) in 3 s, never rising by more than 3.1e-4 above its running
+# minimum (what the pose estimate's noise, ~0.15 mm, and the 40 ms hold of each image's error feed in);
+# ||e||^2 < 5e-5 from 1.62 s on; the camera ends 1.7 mm from the goal, with g(q) as the torque.
+TORQUE_V_RISE = 1e-3  # [J], three times the measured rise
+TORQUE_V_END_REL = 5e-3  # V(end) / V(0), measured 2e-4
+TORQUE_SETTLED_S = 2.0  # ||e||^2 < 5e-5 from here on (measured from 1.62 s)
+TORQUE_GOAL_TOL_M = 5e-3  # measured 1.7 mm
+
+
+def test_scara_pbvs_torque_pd_gravity(run_scenario) -> None:
+    from rc2_sim.camera import pose_matrix
+    from rc2_vision.control import pbvs_error
+
+    cfg = yaml.safe_load((SCENARIO.parent / "scara_pbvs_torque.yaml").read_text())
+    nodes = {n["name"]: n["parameters"] for n in cfg["nodes"]}
+    servo, plate = nodes["visual_servo"], nodes["sim"]["target"]["plate"]
+    res = run_scenario("scara_pbvs_torque")
+    assert res.returncode == 0, res.stdout
+    js = res.bag.joint_states("/joint_states")
+    model = RobotModel.from_robot("scara")
+    T_wo = pose_matrix(plate["position"], plate["rpy"])
+    T_cso = pose_matrix(servo["desired_pose_xyz"], servo["desired_pose_rpy"])
+    kp = np.array([servo["pd_kp"]] * 3 + [servo["pd_kp_angular"]] * 3)
+    V, E2 = [], []
+    for q, qd in zip(js.position, js.velocity):
+        T_co = np.linalg.inv(model.fk(q, "tool")) @ T_wo
+        tr, tu = pbvs_error(T_co, T_cso)
+        R = (T_cso @ np.linalg.inv(T_co))[:3, :3]
+        e = -np.concatenate([R.T @ tr, tu])
+        V.append(0.5 * qd @ model.inertia(q) @ qd + 0.5 * e @ (kp * e))
+        E2.append(e @ e)
+    V_arr, E2_arr = np.array(V), np.array(E2)
+    assert (V_arr - np.minimum.accumulate(V_arr)).max() < TORQUE_V_RISE
+    assert V_arr[-1] < TORQUE_V_END_REL * V_arr[0]
+    assert E2_arr[0] > 1e-3 and E2_arr[js.t >= TORQUE_SETTLED_S].max() < STOP
+    T = model.fk(js.position[-1], "tool")
+    goal = (T_wo @ np.linalg.inv(T_cso))[:3, 3]
+    assert np.linalg.norm(T[:3, 3] - goal) < TORQUE_GOAL_TOL_M
+    # the commands are efforts within the URDF limits, and at the goal what holds the arm: g(q)
+    cmds = res.bag.messages("/joint_commands")
+    eff = np.array([list(m.effort) for _ns, m in cmds])
+    assert eff.shape[1] == 4 and np.all(np.abs(eff) <= np.asarray(model.effort_limit) + 1e-9)
+    np.testing.assert_allclose(eff[-1], model.gravity(js.position[-1]), atol=5.0)  # measured 2 N m on joint 1
+
+
+# --- IBVS with L at the desired features, in the linear regime --------------------------------------------
+# scara_ibvs from 1.4 cm / 2.9 deg off the goal (tool at [1.21, 0.79, 0.68, 0.05]): the feature error of the
+# sampled law (each image's twist held for one camera period T) is e_k = e_0 (1 - lambda T)^k, the exact
+# discretisation of e_dot = -lambda e at the image rate; it lies 0.944 below e_0 exp(-lambda t) at the stop
+# (30 images), which the 10 % would not leave room for. Measured ratio to (1 - lambda T)^k: 0.91-1.00, noise of
+# the disc centroids (~0.1 px) on an error of a few px at the end.
+LINEAR_Q0 = [-0.18493504078086523, 1.526682019916985, 0.18, -1.29174697913612]
+LINEAR_DECAY_TOL = 0.10  # the issue's 10 %
+
+
+def test_scara_ibvs_with_desired_interaction_follows_the_exponential(run_scenario) -> None:
+    cfg = yaml.safe_load(SCENARIO.read_text())
+    servo = next(n for n in cfg["nodes"] if n["name"] == "visual_servo")["parameters"]
+    lam, period = servo["gain"], servo["image_period_s"]
+    f_px = next(n for n in cfg["nodes"] if n["name"] == "sim")["parameters"]["camera"]["fx"]  # = fy
+    s_star = np.array(servo["desired_features"], dtype=float)
+    res = run_scenario("scara_ibvs", duration=1.5, overrides={"visual_servo.interaction": "desired",
+                                                               "sim.initial_position": LINEAR_Q0})
+    assert res.returncode == 0, res.stdout
+    feats = [(_t(m.header.stamp), np.array([[p.x, p.y] for p in m.polygon.points]).reshape(-1))
+             for _ns, m in res.bag.messages("/vision/features")]
+    stamps = np.array([t for t, _f in feats])
+    assert np.allclose(np.diff(stamps), period, atol=1e-6)  # every image, none dropped
+    e = np.array([np.linalg.norm((f - s_star) / f_px) for _t0, f in feats])
+    stop = int(np.argmax(e ** 2 < STOP))
+    assert e[stop] ** 2 < STOP, f"never converged: final ||e||^2 = {e[-1] ** 2}"
+    k = np.arange(stop)
+    ratio = e[:stop] / (e[0] * (1.0 - lam * period) ** k)
+    assert np.abs(ratio - 1.0).max() < LINEAR_DECAY_TOL, ratio
+    # the stop comes when the sampled exponential says: ln(||e0||^2 / STOP) / (-2 ln(1 - lambda T)) images
+    k_ideal = math.log(e[0] ** 2 / STOP) / (-2.0 * math.log(1.0 - lam * period))
+    assert abs(stop - k_ideal) <= 2.0
+    # and the servo then holds: zero twist, "converged"
+    diag = [s.message for _ns, m in res.bag.messages("/diagnostics") for s in m.status if s.name == "visual_servo"]
+    assert "hold: converged" in diag
