@@ -90,6 +90,33 @@ LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
+# The simulator's camera (camera/image_raw, camera/camera_info, camera/depth/image_raw): reliable and
+# transient-local, so that a feature extractor or recorder that matched a little after the first
+# images still gets them; 30 deep (1.2 s at 25 Hz, about 28 MB at 640x480 rgb8).
+CAMERA_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST,
+    depth=30,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+# What an image subscriber asks for, by name: ``simulator`` (CAMERA_QOS: gets the first images of rc2's
+# simulator), ``reliable`` (volatile, 10 deep: any reliable camera) or ``sensor_data`` (best effort, 5
+# deep: most camera drivers). A transient-local reader cannot match a volatile publisher, and a reliable
+# one no best-effort publisher, so a node fed by another camera says which.
+IMAGE_QOS_CHOICES = ("simulator", "reliable", "sensor_data")
+
+
+def image_qos(name: str) -> QoSProfile:
+    """The subscription QoS named by an ``image_qos`` parameter (:data:`IMAGE_QOS_CHOICES`)."""
+    if name == "simulator":
+        return CAMERA_QOS
+    if name == "reliable":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    if name == "sensor_data":
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+    raise ValueError(f"image_qos: {name!r} is not one of {list(IMAGE_QOS_CHOICES)}")
+
+
 # /clock: best-effort would be conventional, but reliable keeps use_sim_time nodes consistent.
 CLOCK_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE

@@ -372,9 +372,11 @@ class SimNode(Node):
         self.camera: PinholeCamera | None = None
         if self.cp.enabled:
             self.camera = PinholeCamera(self.cp.width, self.cp.height, self.cp.fx, self.cp.fy, self.cp.cx, self.cp.cy)
-            self.image_pub = self.create_publisher(Image, "camera/image_raw", 10)
-            self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", 10)
-            self.depth_pub = self.create_publisher(Image, "camera/depth/image_raw", 10) if self.cp.depth else None
+            # transient-local (rosutil.CAMERA_QOS): an extractor that matched after the first images still gets them
+            self.image_pub = self.create_publisher(Image, "camera/image_raw", rosutil.CAMERA_QOS)
+            self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", rosutil.CAMERA_QOS)
+            self.depth_pub = (self.create_publisher(Image, "camera/depth/image_raw", rosutil.CAMERA_QOS)
+                              if self.cp.depth else None)
             self.camera_every = max(1, round(self.p.rate_hz / self.cp.rate_hz))
             # the first target's pose in the camera optical frame, stamped like the image rendered with it
             self.target_truth_pub = (self.create_publisher(PoseStamped, "ground_truth/object_pose", 10)

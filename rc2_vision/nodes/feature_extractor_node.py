@@ -78,6 +78,9 @@ class FeatureExtractorParams:
                                             "first image [m, rad]")
     disc_radius: float = param(0.012, "disc radius for the perspective-bias correction (0 = none) [m]",
                                low=0.0, high=10.0)
+    image_qos: str = param("simulator", "QoS of the camera subscriptions: simulator (reliable, transient-local: "
+                           "every image of rc2's simulator, the first ones too), reliable (volatile) or sensor_data "
+                           "(best effort, as most camera drivers publish)", choices=rosutil.IMAGE_QOS_CHOICES)
 
 
 class FeatureExtractorNode(Node):
@@ -119,14 +122,18 @@ class FeatureExtractorNode(Node):
         self.diag = rosutil.Diagnostics(self)
         self.diag.update(features=self.n, images=0, lost=0, rejected=0)
         self.intrinsics: Intrinsics | None = None
-        self.deferred: Image | None = None  # an image that came before the first CameraInfo (pose needs K)
+        # images that came before the first CameraInfo (the pose needs K), in order; a late match delivers
+        # the camera's transient-local history of both topics, in no particular order between them
+        self.deferred: list[Image] = []
         self.n_images = 0
         self.n_lost = 0
         self.n_rejected = 0
-        self.features_pub = self.create_publisher(PolygonStamped, "vision/features", 10)
-        self.pose_pub = self.create_publisher(PoseStamped, "vision/object_pose", 10)
-        self.create_subscription(Image, "camera/image_raw", self.on_image, 10)
-        self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, 10)
+        # one output per image, from the first: transient-local, so a late recorder or servo still gets them
+        self.features_pub = self.create_publisher(PolygonStamped, "vision/features", rosutil.RECORDED_STREAM_QOS)
+        self.pose_pub = self.create_publisher(PoseStamped, "vision/object_pose", rosutil.RECORDED_STREAM_QOS)
+        qos = rosutil.image_qos(p.image_qos)
+        self.create_subscription(Image, "camera/image_raw", self.on_image, qos)
+        self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, qos)
 
     def reject(self, key: str, text: str, t_s: float) -> None:
         self.n_rejected += 1
@@ -138,8 +145,8 @@ class FeatureExtractorNode(Node):
         except ValueError as exc:
             self.reject("camera_info", f"camera/camera_info: {exc}", rosutil.stamp_to_s(msg.header.stamp))
             return
-        if self.deferred is not None:  # the simulator publishes each image just before its CameraInfo
-            img, self.deferred = self.deferred, None
+        deferred, self.deferred = self.deferred, []
+        for img in deferred:
             self.on_image(img)
 
     def decode(self, msg: Image, t: float) -> np.ndarray | None:
@@ -158,7 +165,8 @@ class FeatureExtractorNode(Node):
     def on_image(self, msg: Image) -> None:
         t = rosutil.stamp_to_s(msg.header.stamp)
         if self.object_xy is not None and self.intrinsics is None:
-            self.deferred = msg  # processed (features and pose together) when the first CameraInfo arrives
+            if len(self.deferred) < rosutil.CAMERA_QOS.depth:  # processed when the first CameraInfo arrives
+                self.deferred.append(msg)
             return
         rgb = self.decode(msg, t)
         if rgb is None:

@@ -99,6 +99,9 @@ class VisualServoParams:
                            "(the camera origin keeps moving along the line to the goal while the camera turns) "
                            "or in the camera frame (its direction turns with the camera)", choices=("world", "camera"))
     robot: str = param("scara", "robot (joint outputs)")
+    image_qos: str = param("simulator", "QoS of the camera_info subscription: simulator (reliable, transient-local, "
+                           "as rc2's simulator publishes), reliable (volatile) or sensor_data (best effort)",
+                           choices=rosutil.IMAGE_QOS_CHOICES)
     camera_mount: str = param("hand", "joint outputs: hand (eye-in-hand: the camera rides on camera_frame) or "
                               "world (eye-to-hand: a fixed camera watches a target carried by camera_frame)",
                               choices=CAMERA_MOUNTS)
@@ -142,8 +145,8 @@ class VisualServoNode(Node):
         self.hold_reason = "no features yet"
         self.n_rejected = 0
         self.e2 = math.inf
-        self.twist_pub = self.create_publisher(TwistStamped, "vision/camera_twist", 10)
-        self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, 10)
+        self.twist_pub = self.create_publisher(TwistStamped, "vision/camera_twist", rosutil.RECORDED_STREAM_QOS)
+        self.create_subscription(CameraInfo, "camera/camera_info", self.on_info, rosutil.image_qos(self.p.image_qos))
         self.create_subscription(PolygonStamped, "vision/features", self.on_features, 10)
         self.create_subscription(PoseStamped, "vision/object_pose", self.on_pose, 10)
         if self.p.output != "camera_twist":

@@ -180,17 +180,17 @@ def test_scara_pose_estimation_003_p10_4(run_scenario) -> None:
     js = res.bag.joint_states("/joint_states")
     assert np.abs(js.position - js.position[0]).max() < 1e-9  # exact gravity compensation: the camera is still
     poses = res.bag.messages("/vision/object_pose")
-    # Images rendered before the extractor's subscription was matched are lost (the simulator waits for the
-    # lockstep controller only, and this scenario has no servo waiting for features); from the first one it
-    # processed on, every image has its pose, and at least 0.4 s of warm-started images follow.
+    # Every image has its pose, the first ones too: the camera stream is transient-local (an extractor that
+    # matched the simulator after its first images still gets them; this scenario has no servo that waits).
     def ns(m: object) -> int:
         return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec  # type: ignore[attr-defined,no-any-return]
 
     pose_ns = np.array([ns(m) for _t, m in poses])
     truth_ns = np.array([ns(m) for _t, m in res.bag.messages("/ground_truth/object_pose")])
-    assert len(pose_ns) >= 10
-    np.testing.assert_array_equal(pose_ns, truth_ns[truth_ns >= pose_ns[0]][:len(pose_ns)])
-    assert len(pose_ns) >= len(truth_ns[truth_ns >= pose_ns[0]]) - 1  # the last image may end with the run
+    assert len(truth_ns) == 26  # 1 s at 25 Hz, images 0..25
+    # the last image may come as the run ends, before the extractor has answered it
+    assert len(pose_ns) >= len(truth_ns) - 1, (len(pose_ns), len(truth_ns))
+    np.testing.assert_array_equal(pose_ns, truth_ns[:len(pose_ns)])
 
     def x_of(m: object) -> np.ndarray:
         p, o = m.pose.position, m.pose.orientation  # type: ignore[attr-defined]

@@ -88,8 +88,9 @@ class Peer(Node):
         self.twists: list[TwistStamped] = []
         self.commands: list[JointState] = []
         self.diags: list[DiagnosticArray] = []
-        self.image_pub = self.create_publisher(Image, "camera/image_raw", 10)
-        self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", 10)
+        # the camera stands in for rc2's simulator, whose camera stream is transient-local
+        self.image_pub = self.create_publisher(Image, "camera/image_raw", rosutil.CAMERA_QOS)
+        self.info_pub = self.create_publisher(CameraInfo, "camera/camera_info", rosutil.CAMERA_QOS)
         self.feat_pub = self.create_publisher(PolygonStamped, "vision/features", 10)
         self.pose_pub = self.create_publisher(PoseStamped, "vision/object_pose", 10)
         self.state_pub = self.create_publisher(JointState, "joint_states", rosutil.STATE_QOS)
@@ -161,6 +162,44 @@ def test_extractor_publishes_ordered_pixel_features_and_the_pose_with_the_image_
                   [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                   [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
     assert rotation_angle(R, T_true[:3, :3]) < POSE_TOL_RAD
+
+
+def test_extractor_gets_the_images_sent_before_it_matched_and_hears_other_cameras_by_image_qos() -> None:
+    """The simulator's camera is transient-local: images sent before the extractor existed still reach it.
+    A volatile camera (most drivers) is heard with ``image_qos: reliable``; the default reader cannot match it."""
+    rgb = _render(TARGET)
+    ros = PrivateRos(DOMAIN, stop_first=True)
+    try:
+        sim = ros.add(Peer(ros.context))
+        sim.info_pub.publish(_info())
+        for k in range(3):  # before the extractor exists
+            sim.image_pub.publish(_image(rgb, 0.04 * k))
+        ros.add(FeatureExtractorNode(context=ros.context, parameter_overrides=[
+            Parameter("object_points", value=OBJECT_POINTS)]))
+        other = ros.add(Node("volatile_camera", context=ros.context))
+        vol_image = other.create_publisher(Image, "camera/image_raw", 10)
+        vol_info = other.create_publisher(CameraInfo, "camera/camera_info", 10)
+        ros.start()
+        assert wait_for(lambda: len(sim.features) == 3), f"{len(sim.features)} of the 3 early images"
+        assert [f.header.stamp.nanosec for f in sim.features] == [0, 40_000_000, 80_000_000]
+        assert vol_image.get_subscription_count() == 0 and vol_info.get_subscription_count() == 0  # cannot match
+    finally:
+        ros.close()
+    ros = PrivateRos(DOMAIN, stop_first=True)
+    try:
+        peer = ros.add(Peer(ros.context))
+        ros.add(FeatureExtractorNode(context=ros.context, parameter_overrides=[
+            Parameter("object_points", value=OBJECT_POINTS), Parameter("image_qos", value="reliable")]))
+        cam = ros.add(Node("volatile_camera", context=ros.context))
+        vol_image = cam.create_publisher(Image, "camera/image_raw", 10)
+        vol_info = cam.create_publisher(CameraInfo, "camera/camera_info", 10)
+        ros.start()
+        assert wait_for(lambda: vol_image.get_subscription_count() >= 1 and vol_info.get_subscription_count() >= 1)
+        vol_info.publish(_info())
+        vol_image.publish(_image(rgb, 1.0))
+        assert wait_for(lambda: len(peer.features) == 1 and len(peer.poses) == 1)
+    finally:
+        ros.close()
 
 
 @pytest.mark.parametrize("method", ["iterative_points", "iterative_segment"])
