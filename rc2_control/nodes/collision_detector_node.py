@@ -56,6 +56,7 @@ from rc2_control.collision import (
 )
 from rc2_control.residual import SCHEMES, MomentumResidual
 from rc2_core import rosutil
+from rc2_core.directloop import direct_spin
 from rc2_core.friction import Friction
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec
@@ -431,7 +432,8 @@ class CollisionDetectorNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return rosutil.run_node(CollisionDetectorNode, argv)
+    # the per-step inputs from the node's own wait set, the rest in an executor thread (rc2_core.directloop)
+    return rosutil.run_node(CollisionDetectorNode, argv, spin=direct_spin("joint_states", "joint_commands"))
 
 
 if __name__ == "__main__":

@@ -40,6 +40,7 @@ from rc2_control.trajectory import (
     violated,
 )
 from rc2_core import rosutil
+from rc2_core.directloop import JointStateWriter, direct_spin
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec
 
@@ -206,8 +207,11 @@ class ControllerNode(Node):
         # preallocated messages (the per-step path allocates as little as it can)
         self.cmd = JointState()
         self.cmd.name = self.joint_names
-        self.ref_msg = JointState()
-        self.ref_msg.name = self.joint_names
+        # both per-step streams are published from serialised templates (rc2_core.directloop)
+        n = self.n
+        self._cmd_writer = JointStateWriter(self.cmd_pub, self.joint_names,
+                                            (0, 0, n) if self.mode == "torque" else (0, n, 0))
+        self._ref_writer = JointStateWriter(self.ref_pub, self.joint_names, (n, n, n))
         rosutil.watch_params(self, law_cls.Gains, "gains.", lambda: self.gains, self._apply_gains)
         rosutil.watch_params(self, SetpointParams, "setpoint.", lambda: self.sp, self._apply_setpoint)
         self.log.info(
@@ -319,7 +323,7 @@ class ControllerNode(Node):
         if ns == self._answered_ns:
             # the simulator asked again (its state or our answer was lost in a discovery race): the same
             # answer again, the law is not stepped twice (no integrator integrates one state twice)
-            self.cmd_pub.publish(self.cmd)
+            self._cmd_writer.publish(ns)
             return
         t = ns * 1e-9
         if not self._map_state(msg):
@@ -366,22 +370,15 @@ class ControllerNode(Node):
                     self.diag.set("warn", "command clamped to limits", t)
         else:
             self.u[:] = u
-        cmd = self.cmd
-        cmd.header.stamp = msg.header.stamp
+        self.cmd.header.stamp = msg.header.stamp
         if self.mode == "torque":
-            cmd.effort = self.u.tolist()
+            self._cmd_writer.publish(ns, effort=self.u)
         else:
-            cmd.velocity = self.u.tolist()
-        self.cmd_pub.publish(cmd)
+            self._cmd_writer.publish(ns, velocity=self.u)
         self._answered_ns = ns
         self.n_answered += 1
         if self.p.publish_reference:
-            r = self.ref_msg
-            r.header.stamp = msg.header.stamp
-            r.position = self.ref.q.tolist()
-            r.velocity = self.ref.qd.tolist()
-            r.effort = self.active_law.feedforward.tolist()
-            self.ref_pub.publish(r)
+            self._ref_writer.publish(ns, self.ref.q, self.ref.qd, self.active_law.feedforward)
         if self.law.cartesian:
             self._publish_pose(msg)
         if self.estimate_pub is not None:
@@ -648,7 +645,10 @@ def all_param_classes(law: str) -> list[tuple[str, type]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    return rosutil.run_node(ControllerNode, argv)
+    # /joint_states (and the per-step residual and wrench) from the node's own wait set; the rest
+    # (parameter services, trajectories, set-points) in an executor thread (rc2_core.directloop)
+    return rosutil.run_node(ControllerNode, argv,
+                            spin=direct_spin("joint_states", "collision/residual", "ft_sensor/wrench"))
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ from sensor_msgs.msg import JointState
 from rc2_control.mobile import ODOMETRY_METHODS, Odometry
 from rc2_control.nodes._mobile_msgs import set_planar_pose, wheel_geometry
 from rc2_core import rosutil
+from rc2_core.directloop import direct_spin
 from rc2_core.params import param
 
 
@@ -148,7 +149,8 @@ class OdometryNode(Node):
 
 def main(argv: list[str] | None = None) -> int:
     """Run the ``odometry`` node (exit 2 on invalid parameters)."""
-    return rosutil.run_node(lambda: OdometryNode(), argv)
+    # /joint_states from the node's own wait set, the rest in an executor thread (rc2_core.directloop)
+    return rosutil.run_node(lambda: OdometryNode(), argv, spin=direct_spin("joint_states"))
 
 
 if __name__ == "__main__":

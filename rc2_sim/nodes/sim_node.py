@@ -26,7 +26,6 @@ References:
 
 from __future__ import annotations
 
-import array
 import dataclasses
 import functools
 import math
@@ -49,6 +48,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from rc2_core import rosutil
+from rc2_core.directloop import JointStateWriter
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
@@ -170,10 +170,6 @@ def validate_parameters(params: dict[str, Any], joints: list[str]) -> None:
                 raise ValueError(f"'obstacle.{name}.{field}' needs 3 values, got {len(v)}")
 
 
-def _darr(values: Any) -> array.array[float]:
-    return array.array("d", np.asarray(values, dtype=float).tobytes())
-
-
 class _LoopOnly(CallbackGroup):
     """A callback group the executor never serves: the stepping loop takes these messages itself."""
 
@@ -283,8 +279,8 @@ class SimNode(Node):
         self._next_diag_t = -1.0
 
         # pre-allocated messages
-        self.state_msg = JointState()
-        self.state_msg.name = list(self.sim.joint_names)
+        # /joint_states goes out from a serialised template patched in place (rc2_core.directloop)
+        self._state_writer = JointStateWriter(self.state_pub, self.sim.joint_names, (n, n, n))
         self.clock_msg = Clock()
         self.wrench_msg = WrenchStamped()
         rosutil.watch_params(self, SimParams, "", lambda: self.p, self._apply_params)
@@ -520,12 +516,7 @@ class SimNode(Node):
     def publish_state(self, effort: np.ndarray) -> None:
         if self.ft_pub is not None or self.contact_pub is not None:
             self.publish_contact()  # before the state: a controller answering it has its wrench
-        msg = self.state_msg
-        msg.header.stamp = rosutil.s_to_stamp(self.sim.t)
-        msg.position = _darr(self.sim.q)
-        msg.velocity = _darr(self.sim.qd)
-        msg.effort = _darr(effort)
-        self.state_pub.publish(msg)
+        self._state_writer.publish(round(self.sim.t * 1e9), self.sim.q, self.sim.qd, effort)
 
     def publish_wrench(self, t_s: float, res: StepResult) -> None:
         w = self.wrench_msg
@@ -694,7 +685,7 @@ class SimNode(Node):
         now = time.monotonic()
         if now >= due[0]:
             due[0] = now + self.p.republish_period_s
-            self.state_pub.publish(self.state_msg)
+            self._state_writer.publish(self._expected_ns)  # the same state again
             self.counts["republished_states"] += 1
 
     def _wait_peers(self, deadline: float) -> bool:
