@@ -9,8 +9,10 @@ References:
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from rc2_planning.timing import ArrayLike, FloatArray, TimingLaw, as_vector
 
@@ -64,35 +66,49 @@ class PiecewisePolynomial(TimingLaw):
         self.n = c.shape[2]
         self.t_start = float(self.knots[0])
         self.t_end = float(self.knots[-1])
+        # per power k: the coefficients of q, qd and qdd side by side, (d+1, m, 3n) contiguous, so that an
+        # evaluation is one gather per power and a Horner recurrence over (N, 3n)
+        m, d, n = c.shape
+        k = np.arange(d, dtype=np.float64)
+        stacked = np.zeros((d, m, 3 * n))
+        stacked[:, :, :n] = c.transpose(1, 0, 2)
+        if d > 1:
+            stacked[: d - 1, :, n: 2 * n] = (c[:, 1:, :] * k[None, 1:, None]).transpose(1, 0, 2)
+        if d > 2:
+            stacked[: d - 2, :, 2 * n:] = (c[:, 2:, :] * (k[2:] * k[1:-1])[None, :, None]).transpose(1, 0, 2)
+        self._stacked = stacked
 
     def breakpoints(self) -> FloatArray:
         """Interior knots [s]."""
         return self.knots[1:-1].copy()
 
     def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        seg = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, self.knots.size - 2)
+        seg = np.searchsorted(self.knots, t, side="right") - 1
+        np.clip(seg, 0, self.knots.size - 2, out=seg)
         tau = (t - self.knots[seg])[:, None]  # (N, 1)
-        c = self.coeffs[seg]  # (N, d+1, n)
-        d = c.shape[1]
-        q = np.zeros((t.size, self.n))
-        qd = np.zeros_like(q)
-        qdd = np.zeros_like(q)
-        for k in range(d):
-            q += c[:, k, :] * tau**k
-            if k >= 1:
-                qd += k * c[:, k, :] * tau ** (k - 1)
-            if k >= 2:
-                qdd += k * (k - 1) * c[:, k, :] * tau ** (k - 2)
-        return q, qd, qdd
-
-
-def _cubic_row(tau: float, deriv: int) -> FloatArray:
-    """Row vector r with ``r @ [c0, c1, c2, c3]`` = the deriv-th derivative of the cubic at tau."""
-    if deriv == 0:
-        return np.array([1.0, tau, tau**2, tau**3])
-    if deriv == 1:
-        return np.array([0.0, 1.0, 2.0 * tau, 3.0 * tau**2])
-    return np.array([0.0, 0.0, 2.0, 6.0 * tau])
+        if self.coeffs.shape[1] == 4:  # cubic segments: one gather of (N, 4, n), shared Horner terms
+            c = self.coeffs.take(seg, axis=0)
+            c1, c2 = c[:, 1], c[:, 2]
+            a = c[:, 3] * tau  # c3 tau
+            qdd = 6.0 * a
+            qdd += 2.0 * c2
+            qd = 3.0 * a
+            qd += 2.0 * c2
+            qd *= tau
+            qd += c1
+            a += c2
+            a *= tau
+            a += c1
+            a *= tau
+            a += c[:, 0]
+            return a, qd, qdd
+        st = self._stacked
+        out = st[-1].take(seg, axis=0)  # (N, 3n), Horner from the highest power
+        for k in range(st.shape[0] - 2, -1, -1):
+            out *= tau
+            out += st[k].take(seg, axis=0)
+        n = self.n
+        return out[:, :n], out[:, n: 2 * n], out[:, 2 * n:]
 
 
 class CubicSpline(PiecewisePolynomial):
@@ -106,9 +122,11 @@ class CubicSpline(PiecewisePolynomial):
       Problem 4.4 two virtual knots are added at the middle of the first and last intervals, whose
       positions are free unknowns, so the spline keeps C2 continuity and passes all real points.
 
-    The coefficients come from one linear system over all segments (positions at the real knots,
-    continuity of q, qd, qdd at the interior knots, boundary conditions); it is solved once for
-    all joints (the matrix depends only on the times).
+    The knot positions and velocities come from one banded linear system (waypoint positions, continuity
+    of the acceleration at the interior knots, boundary conditions; see :func:`_spline_knot_values`),
+    solved once for all joints (the matrix depends only on the times) in time linear in the number of
+    knots; each segment is then the cubic Hermite interpolant of its end values, so position and
+    velocity are continuous by construction.
 
     Args:
         times: knot times (k,) [s], strictly increasing.
@@ -132,52 +150,118 @@ class CubicSpline(PiecewisePolynomial):
         if boundary == "virtual":
             first, last = 0.5 * (t[0] + t[1]), 0.5 * (t[-2] + t[-1])
             knots = np.concatenate(([t[0], first], t[1:-1], [last, t[-1]]))
-            known: list[int | None] = [0, None, *range(1, k - 1), None, k - 1]
+            known = np.ones(knots.size, dtype=bool)
+            known[[1, -2]] = False  # the virtual knots: positions are unknowns
         else:
             knots = t.copy()
-            known = list(range(k))
-        m = knots.size - 1
-        h = np.diff(knots)
-        A = np.zeros((4 * m, 4 * m))
-        B = np.zeros((4 * m, n))
-        row = 0
-
-        def put(seg: int, tau: float, deriv: int, sign: float = 1.0) -> None:
-            A[row, 4 * seg: 4 * seg + 4] += sign * _cubic_row(tau, deriv)
-
-        # positions of the real points at both ends of each segment
-        for j in range(m):
-            for end, knot in ((0.0, j), (h[j], j + 1)):
-                idx = known[knot]
-                if idx is not None:
-                    put(j, float(end), 0)
-                    B[row] = P[idx]
-                    row += 1
-        # continuity at interior knots (position only where the knot is virtual)
-        for j in range(1, m):
-            derivs = (0, 1, 2) if known[j] is None else (1, 2)
-            for dv in derivs:
-                put(j - 1, float(h[j - 1]), dv)
-                put(j, 0.0, dv, -1.0)
-                row += 1
+            known = np.ones(knots.size, dtype=bool)
         vel0, vel1 = as_vector(v0, "v0", n), as_vector(v1, "v1", n)
         acc0, acc1 = as_vector(a0, "a0", n), as_vector(a1, "a1", n)
-        conds: list[tuple[int, float, int, FloatArray]] = []
-        if boundary == "natural":
-            conds = [(0, 0.0, 2, np.zeros(n)), (m - 1, float(h[-1]), 2, np.zeros(n))]
-        elif boundary == "clamped":
-            conds = [(0, 0.0, 1, vel0), (m - 1, float(h[-1]), 1, vel1)]
-        else:
-            conds = [(0, 0.0, 1, vel0), (0, 0.0, 2, acc0), (m - 1, float(h[-1]), 1, vel1),
-                     (m - 1, float(h[-1]), 2, acc1)]
-        for seg, tau, dv, value in conds:
-            put(seg, tau, dv)
-            B[row] = value
-            row += 1
-        assert row == 4 * m, f"spline system has {row} equations for {4 * m} unknowns"
-        sol = np.linalg.solve(A, B)  # (4m, n)
-        super().__init__(knots, np.asarray(sol, dtype=np.float64).reshape(m, 4, n))
+        pos, vel = _spline_knot_values(knots, known, P, boundary, (vel0, vel1), (acc0, acc1))
+        h = np.diff(knots)[:, None]
+        dp = np.diff(pos, axis=0)
+        # each segment is the cubic Hermite interpolant of its end positions and velocities
+        coeffs = np.stack([pos[:-1], vel[:-1], (3.0 * dp / h - 2.0 * vel[:-1] - vel[1:]) / h,
+                           (-2.0 * dp / h + vel[:-1] + vel[1:]) / (h * h)], axis=1)  # (m, 4, n)
+        super().__init__(knots, coeffs)
         self.boundary = boundary
+
+
+def _knot_velocities(h: FloatArray, P: FloatArray, boundary: str, vel: tuple[FloatArray, FloatArray]) -> FloatArray:
+    """Knot velocities (m+1, n) of the C2 spline through ``P`` at every knot: the tridiagonal system of
+    :func:`_spline_knot_values` with all positions known (natural: ``2 v_0 + v_1 = 3 (p_1 - p_0) / h_0``
+    and its mirror at the end; clamped: the end velocities given)."""
+    from scipy.linalg.lapack import dgtsv
+
+    m = h.size
+    inv = 1.0 / h
+    slope = (P[1:] - P[:-1]) * inv[:, None]  # (m, n) chord slopes
+    diag = np.empty(m + 1)
+    lower = np.empty(m)  # sub-diagonal: row j+1, column j
+    upper = np.empty(m)  # super-diagonal: row j, column j+1
+    rhs = np.empty((m + 1, P.shape[1]))
+    diag[1:-1] = 2.0 * (inv[:-1] + inv[1:])
+    lower[:-1] = inv[:-1]
+    upper[1:] = inv[1:]
+    rhs[1:-1] = 3.0 * (slope[:-1] * inv[:-1, None] + slope[1:] * inv[1:, None])
+    if boundary == "natural":
+        diag[0], upper[0], rhs[0] = 2.0, 1.0, 3.0 * slope[0]
+        diag[-1], lower[-1], rhs[-1] = 2.0, 1.0, 3.0 * slope[-1]
+    else:
+        diag[0], upper[0], rhs[0] = 1.0, 0.0, vel[0]
+        diag[-1], lower[-1], rhs[-1] = 1.0, 0.0, vel[1]
+    _, _, _, x, info = dgtsv(lower, diag, upper, rhs, overwrite_dl=1, overwrite_d=1, overwrite_du=1, overwrite_b=1)
+    if info != 0:
+        raise ValueError(f"cubic spline system is singular (LAPACK dgtsv info {info})")
+    return np.asarray(x, dtype=np.float64)
+
+
+def _spline_knot_values(knots: FloatArray, known: npt.NDArray[np.bool_], P: FloatArray, boundary: str,
+                        vel: tuple[FloatArray, FloatArray], acc: tuple[FloatArray, FloatArray]
+                        ) -> tuple[FloatArray, FloatArray]:
+    """Positions and velocities (m+1, n) at the knots of the C2 cubic spline (one banded solve for all joints).
+
+    Unknowns per knot j: position p_j (fixed to the next waypoint where ``known[j]``, free at a virtual
+    knot) and velocity v_j. Equations: the waypoint positions; continuity of the acceleration at every
+    interior knot, which for Hermite segments of lengths h reads ``v_{j-1}/h_{j-1} + 2 v_j (1/h_{j-1} + 1/h_j)
+    + v_{j+1}/h_j = 3 (p_j - p_{j-1})/h_{j-1}^2 + 3 (p_{j+1} - p_j)/h_j^2``;
+    at both ends the boundary conditions (natural: zero acceleration; clamped: velocity; virtual:
+    velocity and acceleration, 003 Problem 4.4). Ordered knot by knot the matrix is banded (bandwidth
+    at most 5), so the cost is linear in the number of knots.
+    """
+    m = knots.size - 1
+    n = P.shape[1]
+    h = knots[1:] - knots[:-1]
+    if boundary != "virtual":
+        return P, _knot_velocities(h, P, boundary, vel)
+    from scipy.linalg import solve_banded
+
+    R = 2 * (m + 1)  # unknowns: column 2j = p_j, column 2j + 1 = v_j
+    # equations knot by knot: its waypoint position (if real), then the acceleration continuity (interior)
+    # or the end velocity and acceleration (first and last knot)
+    n_rows = known.astype(np.int64)
+    n_rows[1:-1] += 1
+    n_rows[[0, -1]] += 2
+    first_row = np.concatenate(([0], np.cumsum(n_rows)[:-1]))
+    assert int(n_rows.sum()) == R, f"spline system has {int(n_rows.sum())} equations for {R} unknowns"
+    B = np.zeros((R, n))
+    ri: list[npt.NDArray[Any]] = []
+    ci: list[npt.NDArray[Any]] = []
+    vi: list[npt.NDArray[Any]] = []
+    kj = np.flatnonzero(known)  # waypoint positions p_j = P[i]
+    ri.append(first_row[kj])
+    ci.append(2 * kj)
+    vi.append(np.ones(kj.size))
+    B[first_row[kj]] = P
+    j = np.arange(1, m)  # acceleration continuity at the interior knots
+    r = first_row[j] + known[j]
+    hl, hr = h[j - 1], h[j]
+    for col, val in ((2 * (j - 1), 3.0 / hl**2), (2 * j, 3.0 / hr**2 - 3.0 / hl**2), (2 * (j + 1), -3.0 / hr**2),
+                     (2 * (j - 1) + 1, 1.0 / hl), (2 * j + 1, 2.0 / hl + 2.0 / hr), (2 * (j + 1) + 1, 1.0 / hr)):
+        ri.append(r)
+        ci.append(col)
+        vi.append(val)
+    h0, h1 = float(h[0]), float(h[-1])
+    r0, r1 = int(first_row[0]) + 1, int(first_row[m]) + 1
+    ends: list[tuple[int, int, float]] = [
+        (r0, 1, 1.0),  # v_0 = v0
+        # qdd(t_0) of the first segment = a0
+        (r0 + 1, 0, -6.0 / h0**2), (r0 + 1, 2, 6.0 / h0**2), (r0 + 1, 1, -4.0 / h0), (r0 + 1, 3, -2.0 / h0),
+        (r1, 2 * m + 1, 1.0),  # v_m = v1
+        # qdd(t_m) of the last segment = a1
+        (r1 + 1, 2 * (m - 1), 6.0 / h1**2), (r1 + 1, 2 * m, -6.0 / h1**2), (r1 + 1, 2 * (m - 1) + 1, 2.0 / h1),
+        (r1 + 1, 2 * m + 1, 4.0 / h1)]
+    B[r0], B[r0 + 1], B[r1], B[r1 + 1] = vel[0], acc[0], vel[1], acc[1]
+    e = np.array(ends)
+    ri.append(e[:, 0].astype(np.int64))
+    ci.append(e[:, 1].astype(np.int64))
+    vi.append(e[:, 2])
+    rr, cc, vv = np.concatenate(ri), np.concatenate(ci), np.concatenate(vi)
+    lower, upper = int(max(0, (rr - cc).max())), int(max(0, (cc - rr).max()))
+    ab = np.zeros((lower + upper + 1, R))
+    ab[upper + rr - cc, cc] = vv  # every (equation, unknown) pair appears once
+    x = solve_banded((lower, upper), ab, B, check_finite=False)  # (R, n)
+    return np.asarray(x[0::2], dtype=np.float64), np.asarray(x[1::2], dtype=np.float64)
 
 
 class ParabolicBlend(PiecewisePolynomial):

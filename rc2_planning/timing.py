@@ -46,6 +46,11 @@ def as_vector(x: ArrayLike, name: str, n: int | None = None, broadcast: bool = T
     Raises:
         ValueError: not finite, or the wrong size.
     """
+    if isinstance(x, (float, int)) and n is not None and broadcast:  # a plain number (the common 0.0 default)
+        v = float(x)
+        if not math.isfinite(v):
+            raise ValueError(f"{name} must be finite, got {[v]}")
+        return np.full(n, v)
     arr = np.atleast_1d(np.asarray(x, dtype=np.float64)).astype(np.float64)
     if arr.ndim != 1:
         raise ValueError(f"{name} must be a scalar or a vector, got shape {arr.shape}")
@@ -54,7 +59,7 @@ def as_vector(x: ArrayLike, name: str, n: int | None = None, broadcast: bool = T
             arr = np.full(n, float(arr[0]))
         elif arr.size != n:
             raise ValueError(f"{name} has {arr.size} entries, expected {n}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     return arr
 
@@ -106,7 +111,10 @@ class TimingLaw(ABC):
     def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Vectorised evaluation at times ``t`` (N,) [s]; returns three arrays of shape (N, n)."""
         ts = np.atleast_1d(np.asarray(t, dtype=np.float64))
-        inside = np.clip(ts, self.t_start, self.t_end)
+        if ts.size and (ts.min() < self.t_start or ts.max() > self.t_end):
+            inside = np.clip(ts, self.t_start, self.t_end)
+        else:
+            return self._evaluate(ts)  # the common case (sampling the law's own interval): no clip, no mask
         q, qd, qdd = self._evaluate(inside)
         outside = (ts < self.t_start) | (ts > self.t_end)
         if np.any(outside):
@@ -159,42 +167,46 @@ class PolynomialLaw(TimingLaw):
         c = np.asarray(coeffs, dtype=np.float64)
         if c.ndim != 2 or c.shape[1] < 1:
             raise ValueError(f"coefficients must have shape (n, d+1), got {c.shape}")
-        if not np.all(np.isfinite(c)):
+        if not np.isfinite(c).all():
             raise ValueError("polynomial coefficients must be finite")
         self.coeffs = c
         self.n = c.shape[0]
         self.t_start = float(t_start)
         self.t_end = self.t_start + _check_duration(duration)
+        # derivative coefficients once, ascending powers down the rows: (d, n), (d-1, n), (d-2, n)
+        d = c.shape[1]
+        k = np.arange(d, dtype=np.float64)
+        self._c0 = np.ascontiguousarray(c.T)
+        self._c1 = np.ascontiguousarray((c[:, 1:] * k[1:]).T)
+        self._c2 = np.ascontiguousarray((c[:, 2:] * (k[2:] * k[1:-1])).T)
 
     def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        tau = t - self.t_start
-        d = self.coeffs.shape[1]
-        k = np.arange(d, dtype=np.float64)
-        powers = tau[:, None] ** k[None, :]  # (N, d)
-        q = powers @ self.coeffs.T
-        c1 = self.coeffs[:, 1:] * k[1:]  # derivative coefficients (n, d-1)
-        qd = powers[:, : d - 1] @ c1.T if d > 1 else np.zeros_like(q)
-        c2 = c1[:, 1:] * k[1:-1] if d > 2 else np.zeros((self.n, 0))
-        qdd = powers[:, : d - 2] @ c2.T if d > 2 else np.zeros_like(q)
+        d = self._c0.shape[0]
+        powers = np.empty((d, t.size))  # tau^k, one row per power (each a contiguous product of the last)
+        powers[0] = 1.0
+        if d > 1:
+            np.subtract(t, self.t_start, out=powers[1])
+            for k in range(2, d):
+                np.multiply(powers[k - 1], powers[1], out=powers[k])
+        P = powers.T  # (N, d); three products of width n (a single (N, 3n) one is no faster and may go threaded)
+        q = P @ self._c0
+        qd = P[:, : d - 1] @ self._c1 if d > 1 else np.zeros_like(q)
+        qdd = P[:, : d - 2] @ self._c2 if d > 2 else np.zeros_like(q)
         return q, qd, qdd
 
 
-def _boundary_coeffs(T: float, start: list[FloatArray], end: list[FloatArray]) -> FloatArray:
-    """Coefficients (n, d+1) of the polynomials with given derivatives at tau = 0 and tau = T.
-
-    ``start[j]``/``end[j]`` is the j-th derivative at each end (shape (n,)); d + 1 = total conditions.
-    """
-    m = len(start) + len(end)
-    A = np.zeros((m, m))
-    rows = 0
-    for tau, conds in ((0.0, start), (T, end)):
-        for j in range(len(conds)):
-            for k in range(j, m):
-                A[rows, k] = math.factorial(k) / math.factorial(k - j) * tau ** (k - j)
-            rows += 1
-    b = np.stack(start + end)  # (m, n)
-    coeffs: FloatArray = np.asarray(np.linalg.solve(A, b).T, dtype=np.float64)
-    return coeffs
+#: normalised cubic (s in [0, 1]): coefficients of s^0..s^3 from (q0, v0 T, q1, v1 T)
+_CUBIC_NORMALISED = np.array([[1.0, 0.0, 0.0, 0.0],
+                              [0.0, 1.0, 0.0, 0.0],
+                              [-3.0, -2.0, 3.0, -1.0],
+                              [2.0, 1.0, -2.0, 1.0]])
+#: normalised quintic (s in [0, 1]): coefficients of s^0..s^5 from (q0, v0 T, a0 T^2, q1, v1 T, a1 T^2)
+_QUINTIC_NORMALISED = np.array([[1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                                [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+                                [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
+                                [-10.0, -6.0, -1.5, 10.0, -4.0, 0.5],
+                                [15.0, 8.0, 1.5, -15.0, 7.0, -1.0],
+                                [-6.0, -3.0, -0.5, 6.0, -3.0, 0.5]])
 
 
 class Cubic(PolynomialLaw):
@@ -216,8 +228,11 @@ class Cubic(PolynomialLaw):
         n = a.size
         b = as_vector(q1, "q1", n, broadcast=False)
         T = _check_duration(duration)
-        coeffs = _boundary_coeffs(T, [a, as_vector(v0, "v0", n)], [b, as_vector(v1, "v1", n)])
-        super().__init__(coeffs, T, t_start)
+        B = np.stack([a, as_vector(v0, "v0", n) * T, b, as_vector(v1, "v1", n) * T])  # (4, n), normalised
+        # closed form of the boundary-value system in normalised time s = tau / T (002 eqs. (193)-(195)),
+        # then c_k = c_k(normalised) / T^k
+        coeffs = (_CUBIC_NORMALISED @ B) * (T ** -np.arange(4.0))[:, None]
+        super().__init__(coeffs.T, T, t_start)
 
 
 class Quintic(PolynomialLaw):
@@ -240,9 +255,13 @@ class Quintic(PolynomialLaw):
         n = a.size
         b = as_vector(q1, "q1", n, broadcast=False)
         T = _check_duration(duration)
-        start = [a, as_vector(v0, "v0", n), as_vector(a0, "a0", n)]
-        end = [b, as_vector(v1, "v1", n), as_vector(a1, "a1", n)]
-        super().__init__(_boundary_coeffs(T, start, end), T, t_start)
+        T2 = T * T
+        B = np.stack([a, as_vector(v0, "v0", n) * T, as_vector(a0, "a0", n) * T2,
+                      b, as_vector(v1, "v1", n) * T, as_vector(a1, "a1", n) * T2])  # (6, n), normalised
+        # closed form of the 6 x 6 boundary-value system in normalised time s = tau / T (002 eq. (196);
+        # rest to rest it is eq. (198)), then c_k = c_k(normalised) / T^k
+        coeffs = (_QUINTIC_NORMALISED @ B) * (T ** -np.arange(6.0))[:, None]
+        super().__init__(coeffs.T, T, t_start)
 
 
 class HalfCosine(TimingLaw):
