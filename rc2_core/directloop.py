@@ -5,17 +5,20 @@ subscriptions, timers, guard conditions) and hands each message through a task p
 lockstep rate of a few thousand steps per second that is the largest single cost of a controller's
 step. :func:`spin_direct` splits a node's entities in two:
 
-- the **per-step subscriptions** (named by topic) are waited on in the main thread on a wait set
-  that holds only them (and is refilled, never rebuilt, per wake-up); each message is taken from its
-  subscription and passed straight to the node's callback;
+- the **per-step subscriptions** (named by topic) are waited on in a wait set that holds only them
+  (refilled, never rebuilt, per wake-up); each message is taken from its subscription and passed
+  straight to the node's callback;
 - **everything else** (parameter get/set services, latched topics, timers, the node's own
-  services) is served by a single-threaded executor in a second thread, as ``rclpy.spin`` would.
+  services) is served by a single-threaded executor that the same loop polls without blocking at
+  least every ``SERVE_PERIOD_S`` (20 ms wall) and whenever the per-step topics are idle that long.
 
-Both sides run callbacks under one lock, so the node's callbacks never run concurrently: a node
-written for ``rclpy.spin`` keeps its single-threaded semantics (a parameter change, a trajectory or
-a set-point lands between two steps, never inside one). SIGINT/SIGTERM end the loop cleanly (the
-node's ``run_node`` then destroys it); an exception raised by a callback on either side ends the
-loop and is raised again from :func:`spin_direct`, as from ``rclpy.spin``.
+One thread runs every callback, so a node written for ``rclpy.spin`` keeps its single-threaded
+semantics (a parameter change, a trajectory or a set-point lands between two steps, never inside
+one). A second thread serving the executor, as the simulator's loop has, was measured to halve the
+round-trip rate of a JointState echo (its wake-ups compete with the loop for the interpreter),
+hence the polling. SIGINT/SIGTERM end the loop cleanly (the node's ``run_node`` then destroys it); an
+exception raised by a callback ends the loop and is raised from :func:`spin_direct`, as from
+``rclpy.spin``.
 
 :class:`JointStateWriter` publishes a JointState of fixed joint names and field sizes from a
 serialised template whose stamp and values are patched in place: no message object is converted
@@ -30,6 +33,7 @@ from __future__ import annotations
 import signal
 import struct
 import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -46,8 +50,13 @@ from sensor_msgs.msg import JointState
 
 __all__ = ["JointStateWriter", "LoopOnly", "direct_spin", "spin_direct"]
 
-#: how long one wait may block before the loop looks at its stop flag again [s]
-POLL_S = 0.05
+#: how long one wait may block before the loop looks at its stop flag and the other entities again [s]
+POLL_S = 0.02
+#: the other entities (parameter services, trajectories, set-points, timers) are served at least this
+#: often (wall) while the per-step topics flow [s]
+SERVE_PERIOD_S = 0.02
+#: at most this many ready callbacks of the other entities per service round (then the loop goes on)
+SERVE_BUDGET = 64
 
 
 class LoopOnly(CallbackGroup):
@@ -63,23 +72,17 @@ class LoopOnly(CallbackGroup):
         pass
 
 
-class _LockedExecutor(SingleThreadedExecutor):
-    """A single-threaded executor whose callbacks run under ``lock`` (shared with the direct loop)."""
-
-    def __init__(self, lock: threading.Lock, **kwargs: Any) -> None:
-        super().__init__(**kwargs)
-        self._callback_lock = lock
-
-    def _spin_once_impl(self, timeout_sec: Any = None, wait_condition: Callable[[], bool] = lambda: False) -> None:
+def _serve_others(executor: SingleThreadedExecutor) -> None:
+    """Run the ready callbacks of every entity except the per-step ones (none ready: return at once)."""
+    for _ in range(SERVE_BUDGET):
         try:
-            handler: Any = self.wait_for_ready_callbacks(timeout_sec, None, wait_condition)[0]
-        except Exception as exc:  # the executor's own shutdown/timeout/condition exceptions: no work
+            handler: Any = executor.wait_for_ready_callbacks(timeout_sec=0.0)[0]
+        except Exception as exc:  # the executor's timeout/shutdown exceptions: nothing (more) to do
             if type(exc).__name__ in ("ShutdownException", "TimeoutException", "ConditionReachedException",
                                       "ExternalShutdownException"):
                 return
             raise
-        with self._callback_lock:
-            handler()
+        handler()
         error = handler.exception()
         if error is not None:
             raise error
@@ -92,7 +95,7 @@ def _matches(sub: Subscription, topic: str) -> bool:
 
 
 def spin_direct(node: Node, topics: Sequence[str]) -> int | None:
-    """Serve ``node`` until shutdown: ``topics`` from a direct wait set here, the rest in an executor thread.
+    """Serve ``node`` until shutdown: ``topics`` from a direct wait set, the rest through an executor between steps.
 
     Args:
         node: the node (its subscriptions already created).
@@ -106,31 +109,14 @@ def spin_direct(node: Node, topics: Sequence[str]) -> int | None:
     loop_group = LoopOnly()
     for sub in hot:
         sub.callback_group = loop_group  # the executor no longer waits on it
-    lock = threading.Lock()
     stop = threading.Event()
-    failure: list[BaseException] = []
     try:
-        executor = _LockedExecutor(lock, context=node.context)
+        executor = SingleThreadedExecutor(context=node.context)
         executor.add_node(node)
     except Exception:
         if not node.context.ok():
             return None  # a signal arrived while the node was being built
         raise
-
-    def _serve() -> None:
-        try:
-            while node.context.ok() and not stop.is_set():
-                executor.spin_once(timeout_sec=POLL_S)
-        except (ExternalShutdownException, KeyboardInterrupt):
-            pass
-        except BaseException as exc:  # a callback failed: end the loop, raise it in the main thread
-            if node.context.ok() and not stop.is_set():
-                failure.append(exc)
-        finally:
-            stop.set()
-
-    thread = threading.Thread(target=_serve, name=f"{node.get_name()}-executor", daemon=True)
-    thread.start()
     previous: dict[int, Any] = {}
     if threading.current_thread() is threading.main_thread():
         # SIGINT/SIGTERM only ask the loop to stop: a KeyboardInterrupt raised inside a binding call
@@ -140,50 +126,52 @@ def spin_direct(node: Node, topics: Sequence[str]) -> int | None:
 
         previous = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        _loop(node, hot, lock, stop)
+        _loop(node, hot, executor, stop)
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
     except Exception:
         if node.context.ok() and not stop.is_set():
             raise
         # the context went down under a take or a wait: a normal exit
     finally:
-        stop.set()
         executor.shutdown(timeout_sec=1.0)
-        thread.join(timeout=1.0)
         for s, h in previous.items():
             signal.signal(s, h)
-    if failure:
-        raise failure[0]
     status = getattr(node, "exit_status", None)
     return status if isinstance(status, int) else None
 
 
-def _loop(node: Node, hot: list[Subscription], lock: threading.Lock, stop: threading.Event) -> None:
-    """Wait on the per-step subscriptions only; take every message and run its callback under ``lock``."""
-    if not hot:
-        stop.wait()
-        return
+def _loop(node: Node, hot: list[Subscription], executor: SingleThreadedExecutor, stop: threading.Event) -> None:
+    """Wait on the per-step subscriptions only and run their callbacks; serve the rest every SERVE_PERIOD_S."""
     ws = _rclpy.WaitSet(len(hot), 0, 0, 0, 0, 0, node.context.handle)
-    entries = [(s, s.handle, s.msg_type, s.raw, s.callback,
+    entries = [(s.handle, s.msg_type, s.raw, s.callback,
                 s._callback_type is Subscription.CallbackType.MessageOnly) for s in hot]
-    timeout_ns = round(POLL_S * 1e9)
     ok = node.context.ok
+    next_serve = 0.0
     while not stop.is_set() and ok():
-        for _sub, handle, msg_type, raw, callback, message_only in entries:
+        for handle, msg_type, raw, callback, message_only in entries:
             while True:
                 with handle:
                     taken = handle.take_message(msg_type, raw)
                 if taken is None:
                     break
-                with lock:
-                    if message_only:
-                        callback(taken[0])
-                    else:
-                        callback(*taken)
+                if message_only:
+                    callback(taken[0])
+                else:
+                    callback(*taken)
+        now = time.monotonic()
+        if now >= next_serve:
+            _serve_others(executor)
+            now = time.monotonic()
+            next_serve = now + SERVE_PERIOD_S
+        if not entries:
+            stop.wait(max(0.0, next_serve - now))
+            continue
         ws.clear_entities()
-        for _sub, handle, *_ in entries:
+        for handle, *_ in entries:
             with handle:
                 ws.add_subscription(handle)
-        ws.wait(timeout_ns)
+        ws.wait(max(0, round(min(POLL_S, next_serve - now) * 1e9)))
 
 
 def direct_spin(*topics: str) -> Callable[[Node], int | None]:

@@ -176,9 +176,10 @@ class PolynomialLaw(TimingLaw):
         # derivative coefficients once, ascending powers down the rows: (d, n), (d-1, n), (d-2, n)
         d = c.shape[1]
         k = np.arange(d, dtype=np.float64)
-        self._c0 = np.ascontiguousarray(c.T)
-        self._c1 = np.ascontiguousarray((c[:, 1:] * k[1:]).T)
-        self._c2 = np.ascontiguousarray((c[:, 2:] * (k[2:] * k[1:-1])).T)
+        c0 = np.ascontiguousarray(c.T)  # no copy when c is the transpose of a (d, n) array
+        self._c0 = c0
+        self._c1 = c0[1:] * k[1:, None]
+        self._c2 = c0[2:] * (k[2:] * k[1:-1])[:, None]
 
     def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         d = self._c0.shape[0]

@@ -129,7 +129,7 @@ def test_direct_loop_answers_serves_parameters_and_ends_with_the_context() -> No
         assert wait_for(lambda: len(got) >= len(stamps)), f"{len(got)} of {len(stamps)} pings answered"
         assert [rosutil.stamp_ns(m.header.stamp) for m in got] == stamps
         assert wait_for(lambda: len(echo.side) == 5), f"side topic: {echo.side}"
-        # the parameter services are served by the executor thread while the loop owns the pings
+        # the parameter services are served between the pings (the loop polls the executor)
         req = SetParameters.Request(parameters=[ParameterMsg(
             name="gain", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=2.5))])
         fut = set_client.call_async(req)

@@ -13,9 +13,9 @@ from rc2_bringup.benchmarks import trajectories
 
 
 @pytest.mark.parametrize("boundary", ["natural", "clamped"])
-@pytest.mark.parametrize("k", [3, 12, 60])
-def test_spline_agrees_with_scipy(boundary: str, k: int) -> None:
-    r = trajectories.bench_spline(n=3, k=k, samples=200, reps=1, boundary=boundary)
+@pytest.mark.parametrize(("k", "samples"), [(3, 200), (12, 200), (60, 5001)])  # 5001: several evaluation blocks
+def test_spline_agrees_with_scipy(boundary: str, k: int, samples: int) -> None:
+    r = trajectories.bench_spline(n=3, k=k, samples=samples, reps=1, boundary=boundary)
     assert r["max_difference"] <= trajectories.AGREE_TOL
 
 
