@@ -16,7 +16,7 @@ import numpy.typing as npt
 
 from rc2_planning.timing import ArrayLike, FloatArray, TimingLaw, as_vector
 
-_BLOCK = 2048  # samples per block of a cubic evaluation
+_BLOCK = 1024  # samples per block of a cubic evaluation
 
 __all__ = ["CubicSpline", "ParabolicBlend", "PiecewisePolynomial", "as_points", "as_times"]
 
@@ -79,6 +79,7 @@ class PiecewisePolynomial(TimingLaw):
         if d > 2:
             stacked[: d - 2, :, 2 * n:] = (c[:, 2:, :] * (k[2:] * k[1:-1])[None, :, None]).transpose(1, 0, 2)
         self._stacked = stacked
+        self._by_power = np.ascontiguousarray(c.transpose(1, 0, 2))  # (d+1, m, n)
 
     def breakpoints(self) -> FloatArray:
         """Interior knots [s]."""
@@ -104,25 +105,27 @@ class PiecewisePolynomial(TimingLaw):
         return out[:, :n], out[:, n: 2 * n], out[:, 2 * n:]
 
     def _cubic_block(self, t: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> None:
-        """q, qd, qdd of cubic segments at times ``t`` into the given (N, n) arrays: one gather of the
-        segment coefficients, Horner terms shared by the three."""
+        """q, qd, qdd of cubic segments at times ``t`` into the given (N, n) arrays: one gather per power
+        of the segment coefficients, Horner terms shared by the three."""
         seg = np.searchsorted(self.knots, t, side="right") - 1
         np.clip(seg, 0, self.knots.size - 2, out=seg)
         tau = (t - self.knots[seg])[:, None]  # (N, 1)
-        c = self.coeffs.take(seg, axis=0)  # (N, 4, n)
-        c1, c2 = c[:, 1], c[:, 2]
-        a = c[:, 3] * tau  # c3 tau
+        c0, c1, c2, c3 = (self._by_power[k].take(seg, axis=0) for k in range(4))  # each (N, n), contiguous
+        a = c3
+        a *= tau  # c3 tau
+        c2 *= 2.0
         np.multiply(a, 6.0, out=qdd)
-        qdd += 2.0 * c2
+        qdd += c2  # 6 c3 tau + 2 c2
         np.multiply(a, 3.0, out=qd)
-        qd += 2.0 * c2
+        qd += c2
         qd *= tau
-        qd += c1
+        qd += c1  # (3 c3 tau + 2 c2) tau + c1
+        c2 *= 0.5
         a += c2
         a *= tau
         a += c1
         a *= tau
-        np.add(a, c[:, 0], out=q)
+        np.add(a, c0, out=q)  # ((c3 tau + c2) tau + c1) tau + c0
 
 
 class CubicSpline(PiecewisePolynomial):

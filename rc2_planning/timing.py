@@ -154,6 +154,17 @@ class TimingLaw(ABC):
         return SampledTrajectory(t=ts, q=q, qd=qd, qdd=qdd)
 
 
+_FACTORS: dict[int, tuple[FloatArray, FloatArray]] = {}
+
+
+def _derivative_factors(d: int) -> tuple[FloatArray, FloatArray]:
+    """Columns (d-1, 1) k and (d-2, 1) k (k-1) that turn power coefficients into those of the derivatives."""
+    if d not in _FACTORS:
+        k = np.arange(d, dtype=np.float64)
+        _FACTORS[d] = (k[1:, None].copy(), (k[2:] * k[1:-1])[:, None].copy())
+    return _FACTORS[d]
+
+
 class PolynomialLaw(TimingLaw):
     """One polynomial per joint in local time ``tau = t - t_start``: ``q_i = sum_k c[i, k] tau^k``.
 
@@ -174,12 +185,11 @@ class PolynomialLaw(TimingLaw):
         self.t_start = float(t_start)
         self.t_end = self.t_start + _check_duration(duration)
         # derivative coefficients once, ascending powers down the rows: (d, n), (d-1, n), (d-2, n)
-        d = c.shape[1]
-        k = np.arange(d, dtype=np.float64)
+        d1, d2 = _derivative_factors(c.shape[1])
         c0 = np.ascontiguousarray(c.T)  # no copy when c is the transpose of a (d, n) array
         self._c0 = c0
-        self._c1 = c0[1:] * k[1:, None]
-        self._c2 = c0[2:] * (k[2:] * k[1:-1])[:, None]
+        self._c1 = c0[1:] * d1
+        self._c2 = c0[2:] * d2
 
     def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         d = self._c0.shape[0]
@@ -196,6 +206,7 @@ class PolynomialLaw(TimingLaw):
         return q, qd, qdd
 
 
+_NEG_POWERS = -np.arange(6.0)[:, None]  # c_k = c_k(normalised) T^-k
 #: normalised cubic (s in [0, 1]): coefficients of s^0..s^3 from (q0, v0 T, q1, v1 T)
 _CUBIC_NORMALISED = np.array([[1.0, 0.0, 0.0, 0.0],
                               [0.0, 1.0, 0.0, 0.0],
@@ -232,7 +243,7 @@ class Cubic(PolynomialLaw):
         B = np.stack([a, as_vector(v0, "v0", n) * T, b, as_vector(v1, "v1", n) * T])  # (4, n), normalised
         # closed form of the boundary-value system in normalised time s = tau / T (002 eqs. (193)-(195)),
         # then c_k = c_k(normalised) / T^k
-        coeffs = (_CUBIC_NORMALISED @ B) * (T ** -np.arange(4.0))[:, None]
+        coeffs = (_CUBIC_NORMALISED @ B) * (T ** _NEG_POWERS[:4])
         super().__init__(coeffs.T, T, t_start)
 
 
@@ -257,11 +268,15 @@ class Quintic(PolynomialLaw):
         b = as_vector(q1, "q1", n, broadcast=False)
         T = _check_duration(duration)
         T2 = T * T
-        B = np.stack([a, as_vector(v0, "v0", n) * T, as_vector(a0, "a0", n) * T2,
-                      b, as_vector(v1, "v1", n) * T, as_vector(a1, "a1", n) * T2])  # (6, n), normalised
+        if all(isinstance(x, (float, int)) and x == 0 for x in (v0, v1, a0, a1)):  # rest to rest
+            B = np.zeros((6, n))
+            B[0], B[3] = a, b
+        else:
+            B = np.stack([a, as_vector(v0, "v0", n) * T, as_vector(a0, "a0", n) * T2,
+                          b, as_vector(v1, "v1", n) * T, as_vector(a1, "a1", n) * T2])  # (6, n), normalised
         # closed form of the 6 x 6 boundary-value system in normalised time s = tau / T (002 eq. (196);
         # rest to rest it is eq. (198)), then c_k = c_k(normalised) / T^k
-        coeffs = (_QUINTIC_NORMALISED @ B) * (T ** -np.arange(6.0))[:, None]
+        coeffs = (_QUINTIC_NORMALISED @ B) * (T ** _NEG_POWERS)
         super().__init__(coeffs.T, T, t_start)
 
 
