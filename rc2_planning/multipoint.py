@@ -17,6 +17,7 @@ import numpy.typing as npt
 from rc2_planning.timing import ArrayLike, FloatArray, TimingLaw, as_vector
 
 _BLOCK = 1024  # samples per block of a cubic evaluation
+_COMPILED_FROM = 4096  # from this many samples on, a cubic evaluation goes through scipy's PPoly
 
 __all__ = ["CubicSpline", "ParabolicBlend", "PiecewisePolynomial", "as_points", "as_times"]
 
@@ -86,6 +87,13 @@ class PiecewisePolynomial(TimingLaw):
         return self.knots[1:-1].copy()
 
     def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        if self.coeffs.shape[1] == 4 and t.size > _COMPILED_FROM:
+            # long time arrays: SciPy's compiled piecewise-polynomial evaluation of these same coefficients
+            # (no (N, n) temporaries; right-continuous at the knots like the blocks below)
+            from scipy.interpolate import PPoly
+
+            pp = PPoly.construct_fast(self._by_power[::-1], self.knots)
+            return pp(t), pp(t, 1), pp(t, 2)
         if self.coeffs.shape[1] == 4:  # cubic segments
             q, qd, qdd = (np.empty((t.size, self.n)) for _ in range(3))
             # blocks small enough that every temporary stays in the cache (at 10^4 samples this halves the time)

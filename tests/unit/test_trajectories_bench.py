@@ -13,7 +13,7 @@ from rc2_bringup.benchmarks import trajectories
 
 
 @pytest.mark.parametrize("boundary", ["natural", "clamped"])
-@pytest.mark.parametrize(("k", "samples"), [(3, 200), (12, 200), (60, 5001)])  # 5001: several evaluation blocks
+@pytest.mark.parametrize(("k", "samples"), [(3, 200), (12, 3001), (60, 5001)])  # 3001: blocks; 5001: PPoly
 def test_spline_agrees_with_scipy(boundary: str, k: int, samples: int) -> None:
     r = trajectories.bench_spline(n=3, k=k, samples=samples, reps=1, boundary=boundary)
     assert r["max_difference"] <= trajectories.AGREE_TOL
