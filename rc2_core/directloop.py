@@ -188,6 +188,28 @@ def direct_spin(*topics: str) -> Callable[[Node], int | None]:
 FloatArray = npt.NDArray[np.float64]
 
 
+def jointstate_cdr_size(frame_id: str, names: Sequence[str], sizes: tuple[int, int, int]) -> int:
+    """Exact size [bytes] of a little-endian CDR ``sensor_msgs/JointState`` (encapsulation header included).
+
+    XCDR1 rules: each primitive aligned to its size, relative to the start of the body; a sequence is a
+    uint32 length, then its elements (8-byte alignment of the first double only when there is one).
+    """
+
+    def align(off: int, a: int) -> int:
+        return (off + a - 1) // a * a
+
+    off = 8  # header.stamp: int32 sec, uint32 nanosec
+    off += 4 + len(frame_id.encode()) + 1  # header.frame_id
+    off = align(off, 4) + 4  # name: length
+    for n in names:
+        off = align(off, 4) + 4 + len(n.encode()) + 1
+    for k in sizes:  # position, velocity, effort
+        off = align(off, 4) + 4
+        if k:
+            off = align(off, 8) + 8 * k
+    return 4 + off
+
+
 class JointStateWriter:
     """Publish JointState messages of fixed names and field sizes by patching a serialised template.
 
@@ -218,7 +240,10 @@ class JointStateWriter:
             # distinct values that appear nowhere else in the message
             marks.append([1.0e300 * (1.0 + 1e-3 * (f * 1000 + i)) / 3.0 for i in range(size)])
         msg.position, msg.velocity, msg.effort = marks
-        blob = bytes(serialize_message(msg))
+        # serialize_message may return a buffer longer than the message (its size estimate, with
+        # uninitialised bytes after the end, when a sequence is empty): strict CDR readers such as
+        # rosbags then refuse it, so the template is cut to the exact CDR size
+        blob = bytes(serialize_message(msg))[:jointstate_cdr_size(frame_id, names, sizes)]
         self._buf = bytearray(blob)
         self._offsets: list[int] = []
         for vals in marks:

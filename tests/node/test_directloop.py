@@ -45,7 +45,7 @@ class _Capture:
         self.sent.append(data)
 
 
-@pytest.mark.parametrize("sizes", [(0, 0, 2), (0, 7, 0), (3, 3, 3)])
+@pytest.mark.parametrize("sizes", [(0, 0, 2), (0, 0, 3), (0, 7, 0), (3, 3, 3), (0, 0, 7)])
 def test_writer_bytes_equal_the_serialised_message(sizes: tuple[int, int, int]) -> None:
     names = [f"joint{i}" for i in range(max(sizes))]
     cap = _Capture()
@@ -58,7 +58,16 @@ def test_writer_bytes_equal_the_serialised_message(sizes: tuple[int, int, int]) 
     want.header.frame_id = "world"
     want.header.stamp = rosutil.stamp_ns_to_msg(stamp)
     want.position, want.velocity, want.effort = ([] if v is None else v.tolist() for v in values)
-    assert len(cap.sent[-1]) == len(serialize_message(want))
+    # exactly the CDR of the message, no byte more: rclpy's serialize_message may return a longer buffer
+    # (uninitialised bytes after the end when a sequence is empty), which a strict reader refuses
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    bagged = store.deserialize_cdr(cap.sent[-1], "sensor_msgs/msg/JointState")  # raises on a size mismatch
+    assert len(cap.sent[-1]) == len(store.serialize_cdr(bagged, "sensor_msgs/msg/JointState"))
+    assert [list(bagged.position), list(bagged.velocity), list(bagged.effort)] == [
+        list(want.position), list(want.velocity), list(want.effort)]
+    assert len(cap.sent[-1]) <= len(serialize_message(want))
     assert _fields(deserialize_message(cap.sent[-1], JointState)) == _fields(want)  # exact, every field
     w.publish(stamp + 1)  # values kept, stamp changed
     want.header.stamp = rosutil.stamp_ns_to_msg(stamp + 1)
