@@ -24,7 +24,8 @@ def _one(scenario: str, runs: int, workers: int, ray: str | None, duration: floa
     grid = {"controller.gains.kp": [[100.0 + 10.0 * i] * 2 for i in range(runs)]}
     t0 = time.monotonic()
     rows = sweep.sweep(scenario, grid, ["tracking_rms"], out, workers=workers, ray_address=ray, duration=duration,
-                       fixed={"sim.rate_hz": 250.0}, log=lambda s: None)
+                       # kd within the sampled stability bound at 250 Hz (the controller refuses others)
+                       fixed={"sim.rate_hz": 250.0, "controller.gains.kd": [10.0, 10.0]}, log=lambda s: None)
     wall = time.monotonic() - t0
     for r in rows:
         if r["status"] != "ok":

@@ -27,7 +27,9 @@ pytestmark = pytest.mark.integration
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = "planar_2r_pid"
 KP = "[100.0,100.0],[200.0,200.0],[400.0,400.0]"
-KD = "[10.0,10.0],[20.0,20.0]"
+# Kd dt M^-1 < 2 at 250 Hz for every combination: the controller refuses gains whose sampled loop
+# diverges (kd = 20 does, at planar_2r's q0: largest eigenvalue 2.17)
+KD = "[10.0,10.0],[15.0,15.0]"
 FIXED = {"sim.rate_hz": 250.0}
 METRICS = ["tracking_rms", "final_error", "settling_time"]
 # metrics against the same bag computed independently here: the same arrays, only the summation
@@ -95,12 +97,13 @@ def test_one_row_per_combination_with_the_bags_metrics(local_sweep: Path) -> Non
     # higher gains track better: the PD error shrinks with kp (the whole point of the sweep)
     rms = {(json.loads(r["controller.gains.kp"])[0], json.loads(r["controller.gains.kd"])[0]): float(r["tracking_rms"])
            for r in table}
-    for kd in (10.0, 20.0):
+    for kd in (10.0, 15.0):
         assert rms[(100.0, kd)] > rms[(200.0, kd)] > rms[(400.0, kd)]
 
 
 def test_a_failed_run_is_a_row_and_the_sweep_goes_on(tmp_path: Path) -> None:
-    rows = sweep.sweep(SCENARIO, {"sim.rate_hz": [-1.0, 250.0]}, ["final_error"], tmp_path / "s", workers=1,
+    # -1 Hz is refused before the start; 1 kHz is the scenario's own rate (its gains are stable there)
+    rows = sweep.sweep(SCENARIO, {"sim.rate_hz": [-1.0, 1000.0]}, ["final_error"], tmp_path / "s", workers=1,
                        duration=0.2, log=lambda s: None)
     assert [r["status"] for r in rows] == ["failed", "ok"]
     assert rows[0]["returncode"] == 2

@@ -67,8 +67,9 @@ def iiwa() -> RobotModel:
 
 
 # laws whose closed-loop check needs a contact (the interaction laws: a compliant environment of the
-# simulator, tests/unit/test_interaction_control.py, iiwa7 included for impedance_pose) or a redundant
-# planar arm (the torque-level redundancy laws: tests/unit/test_torque_redundancy.py on planar_3r)
+# simulator, tests/unit/test_interaction_control.py, iiwa7 included for impedance_pose), a redundant
+# planar arm (the torque-level redundancy laws: tests/unit/test_torque_redundancy.py on planar_3r),
+# trials, elastic joints or an actuator fault
 CHECKED_ELSEWHERE: dict[str, str] = {
     **{law: "tests/unit/test_interaction_control.py" for law in (
         "active_compliance", "impedance_natural", "impedance", "impedance_pose", "admittance", "force_control",
@@ -77,6 +78,10 @@ CHECKED_ELSEWHERE: dict[str, str] = {
         "torque_min_norm", "torque_min_norm_minv2", "torque_min_norm_minv", "torque_lq")},
     **{law: "tests/unit/test_learning_laws.py" for law in (
         "repetitive_learning", "adaptive_gravity", "adaptive_gravity_tracking", "fl_gp")},
+    # an elastic-joint robot (motor-side states: planar_2r_elastic), a fault to accommodate (planar_3r)
+    "elastic_pd_gravity": "tests/unit/test_elastic_joints.py",
+    **{law: "tests/unit/test_fault_accommodation.py" for law in (
+        "kinematic_fault_tolerant", "torque_fault_tolerant")},
 }
 
 

@@ -13,7 +13,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 PURE_PACKAGES = ("rc2_core", "rc2_sim", "rc2_control", "rc2_planning", "rc2_vision")
-NODE_LAYER_FILES = ("rc2_core/rosutil.py",)  # the shared node plumbing: node layer by definition
+# the shared node plumbing (parameters, QoS, run_node; the lockstep loop): node layer by definition
+NODE_LAYER_FILES = ("rc2_core/rosutil.py", "rc2_core/directloop.py")
 FORBIDDEN_TOP = ("rclpy", "matplotlib", "rosidl_runtime_py", "builtin_interfaces", "rosgraph_msgs")
 
 
