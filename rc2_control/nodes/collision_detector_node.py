@@ -20,7 +20,11 @@ Which torque drives the residual (``torque_source``):
 
 Topics out: /collision/residual (JointState, effort = r, one per sample, same stamp; reliable, depth
 1000, transient-local so that a late-joining recorder still gets the first samples),
-/collision/detected (Bool, LATCHED_QOS, published on change), /collision/wrench (WrenchStamped,
+/collision/detected (Bool, LATCHED_QOS, published on change), /collision/isolated_joint (JointState,
+LATCHED_QOS: header.stamp = the state at which the detector isolated a joint, name = [that joint], no
+values; name = [] on release; published just before that state's residual, so that a reader which waits
+for the residual of state k has the isolation decided at state k: the controller's
+``accommodation_source: detector``), /collision/wrench (WrenchStamped,
 frame_id = isolated link, force in world axes identified as pinv(J_c^T) r at the assumed contact
 point; published at detection, then every ``wrench_every`` samples while detected, once zero on
 release), /diagnostics (isolated link, detection time, thresholds, gaps, compute time per sample).
@@ -139,6 +143,8 @@ class CollisionDetectorNode(Node):
                          isolated_joint="", detection_time_s="", gaps=0, missing_samples=0)
         self.res_pub = self.create_publisher(JointState, "collision/residual", RESIDUAL_QOS)
         self.det_pub = self.create_publisher(Bool, "collision/detected", rosutil.LATCHED_QOS)
+        self.iso_pub = self.create_publisher(JointState, "collision/isolated_joint", rosutil.LATCHED_QOS)
+        self.published_isolation: int | None = None
         self.wrench_pub = self.create_publisher(WrenchStamped, "collision/wrench", 10)
         self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
         if self.p.torque_source == "commanded":
@@ -322,6 +328,8 @@ class CollisionDetectorNode(Node):
         self.prev = None
         self.period_ns = None
         self._publish_detected(False)
+        if self.published_isolation is not None:
+            self._publish_isolation(0, None)
 
     # ------------------------------------------------------------------ processing
     def _drain(self, asked_again: bool = False) -> None:
@@ -367,6 +375,9 @@ class CollisionDetectorNode(Node):
         self.n_samples += 1
         np.maximum(self.max_abs_r, np.abs(r), out=self.max_abs_r)
         st = self.detector.step(s.t, r)
+        iso = st.isolated_joint if st.detected else None
+        if iso != self.published_isolation:  # before the residual of the same state (see module docstring)
+            self._publish_isolation(s.stamp_ns, iso)
         msg = self.res_msg
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(s.stamp_ns, 1_000_000_000)
         msg.effort = array.array("d", r)  # the typed fast path of the message setter
@@ -403,6 +414,13 @@ class CollisionDetectorNode(Node):
             self.diag.update(isolated_joint="", isolated_link="")
             self.diag.set("ok", "no collision", s.t)
 
+    def _publish_isolation(self, stamp_ns: int, joint: int | None) -> None:
+        m = JointState()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        m.name = [self.joint_names[joint]] if joint is not None else []
+        self.iso_pub.publish(m)
+        self.published_isolation = joint
+
     def _publish_detected(self, detected: bool) -> None:
         if self.published_detected is detected:
             return
@@ -436,6 +454,8 @@ class CollisionDetectorNode(Node):
         t = self.prev.t if self.prev is not None else 0.0
         if was:
             self._publish_detected(False)
+            if self.published_isolation is not None:
+                self._publish_isolation(self.prev.stamp_ns if self.prev is not None else 0, None)
             self.diag.update(isolated_joint="", isolated_link="")
             self.diag.set("ok", "detection reset", t)
         response.success = True

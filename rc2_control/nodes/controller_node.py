@@ -9,7 +9,14 @@ state message -> reference at its stamp (set-point, interpolated trajectory, Car
 Topics in: /joint_states (STATE_QOS), /joint_trajectory (JointTrajectory, LATCHED_QOS),
 /cartesian_trajectory (MultiDOFJointTrajectory, LATCHED_QOS), controller/setpoint (JointState
 positions), controller/pose_setpoint (PoseStamped), /collision/detected (Bool, LATCHED_QOS),
-/collision/residual (JointState, effort = r).
+/collision/residual (JointState, effort = r), /collision/isolated_joint (JointState, LATCHED_QOS, name =
+[isolated joint], with ``accommodation_source: detector``).
+
+Fault accommodation from the detector (``accommodation_source: detector``, laws with ``accommodate(j)``,
+002 §20): the detector publishes the isolation decided at state k just before the residual of state k, and
+the controller answers state k + 1 only once it holds the residual of state k (the answer to the first
+state does not wait). The isolation of state k is therefore applied, deterministically, from the answer
+to state k + 1: one step of latency, whatever the wall timing.
 
 References:
     002 sections 10-15 (laws), docs/architecture.md (lockstep, bad input).
@@ -52,6 +59,7 @@ from rc2_core.params import param
 from rc2_core.robots import load_robot_spec
 
 REACTIONS = ("none", "hold", "float", "reflex")
+ACCOMMODATION_SOURCES = ("time", "detector")
 RESET_WAIT_S = 5.0  # [s, wall] longest wait for the trial reset service to be discovered
 
 
@@ -64,6 +72,10 @@ class ControllerParams:
     wait_for_trajectory: bool = param(False, "answer no state until a reference (trajectory or set-point) has "
                                       "arrived, then answer the waiting state at once (deterministic runs)")
     reaction: str = param("none", "reaction when /collision/detected becomes true", choices=REACTIONS)
+    accommodation_source: str = param("time", "fault accommodation (laws with accommodate(j)): time = the law's "
+                                      "gains (faulty_joint, isolation_time_s); detector = accommodate the joint "
+                                      "/collision/isolated_joint names, from the next state (one step)",
+                                      choices=ACCOMMODATION_SOURCES)
     path_tolerance: tuple[float, ...] = param((), "max |q - q_ref| while tracking, per joint [rad] (() or 0 = none)",
                                               low=0.0)
     goal_tolerance: tuple[float, ...] = param((), "max |q - q_goal| at goal time, per joint [rad] (() = none)",
@@ -196,6 +208,11 @@ class ControllerNode(Node):
         except (ValueError, TypeError) as exc:
             raise rosutil.ParameterError(f"node '{self.get_name()}': {exc}") from exc
 
+        self.from_detector = self.p.accommodation_source == "detector"
+        if self.from_detector and not callable(getattr(self.law, "accommodate", None)):
+            raise rosutil.ParameterError(f"node '{self.get_name()}': accommodation_source = detector needs a law "
+                                         f"with accommodate(joint) (kinematic_fault_tolerant, torque_fault_tolerant), "
+                                         f"not {self.p.law}")
         self.joint_names = list(self.model.joint_names)
         self.effort_limit = np.asarray(self.model.effort_limit, dtype=float)
         self.velocity_limit = np.asarray(self.model.velocity_limit, dtype=float)
@@ -215,6 +232,9 @@ class ControllerNode(Node):
         self.cart_rot: OrientationTrajectory | None = None
         self.collision = False
         self.residual = np.zeros(self.n)
+        self._residual_ns = -1  # stamp of the last residual heard
+        self._isolated: tuple[int, int] | None = None  # (joint, stamp) the detector isolated, not yet accommodated
+        self.accommodated: list[int] = []
         self.index: list[int] | None = None
         self._index_names: tuple[str, ...] = ()
         self.q = np.zeros(self.n)
@@ -239,6 +259,12 @@ class ControllerNode(Node):
         if self.law.estimate_vector().size:
             self.estimate_pub = self.create_publisher(Float64MultiArray, "controller/estimate",
                                                      rosutil.RECORDED_STREAM_QOS)  # a bag holds it from the start
+        if self.from_detector:
+            # created before joint_states and collision/residual: the per-step loop drains the subscriptions
+            # in creation order, so an isolation is taken before the residual published after it
+            self.diag.update(accommodation_source="detector", accommodated_joint="", accommodation_time_s="")
+            self.create_subscription(JointState, "collision/isolated_joint", self.on_isolated_joint,
+                                     rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
         self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, rosutil.LATCHED_QOS)
         self.create_subscription(MultiDOFJointTrajectory, "cartesian_trajectory", self.on_cartesian_trajectory,
@@ -459,6 +485,11 @@ class ControllerNode(Node):
         if self.motor_side and self._motor_ns < ns:
             self._unanswered = msg  # its motor state is still on its way: on_motor_state answers
             return
+        if self.from_detector and 0 <= self._answered_ns and self._residual_ns < self._answered_ns:
+            self._unanswered = msg  # the detector's verdict on the previous state is on its way: on_residual answers
+            return
+        if self.from_detector and self._isolated is not None and self._isolated[1] < ns:
+            self._accommodate(self._isolated[0], t)
         if (self.p.wait_for_trajectory and self.traj is None and self.cart_traj is None and not self._got_reference
                 and self.state == "running"):
             self._unanswered = msg  # answered as soon as a trajectory arrives (on_trajectory)
@@ -750,6 +781,36 @@ class ControllerNode(Node):
             self.reject("residual", f"/collision/residual: expected {self.n} finite efforts, got {len(msg.effort)}")
             return
         self.residual[:] = r
+        self._residual_ns = max(self._residual_ns, rosutil.stamp_ns(msg.header.stamp))
+        pending = self._unanswered
+        if self.from_detector and pending is not None and self._residual_ns >= self._answered_ns:
+            self._answer_unanswered()
+
+    def on_isolated_joint(self, msg: JointState) -> None:
+        """The detector isolated a joint (name = [joint]) or released (name = []): applied from the next state."""
+        names = list(msg.name)
+        if not names:
+            self._isolated = None
+            return
+        if len(names) != 1 or names[0] not in self.joint_names:
+            self.reject("isolated_joint", f"/collision/isolated_joint: expected one of {self.joint_names}, got {names}")
+            return
+        self._isolated = (self.joint_names.index(names[0]), rosutil.stamp_ns(msg.header.stamp))
+
+    def _accommodate(self, joint: int, t: float) -> None:
+        self._isolated = None
+        if joint in self.accommodated:
+            return
+        try:
+            self.law.accommodate(joint)  # type: ignore[attr-defined]
+        except ValueError as exc:
+            self.reject("accommodate", f"accommodate({joint}) failed: {exc}", t)
+            return
+        self.accommodated.append(joint)
+        self.diag.update(accommodated_joint=self.joint_names[joint], accommodation_time_s=f"{t:.6f}")
+        self.diag.set("warn", f"actuator fault of {self.joint_names[joint]} accommodated", t)
+        self.log.warning(f"t = {t:.4f} s: actuator fault of {self.joint_names[joint]} isolated by the detector: "
+                         "the law no longer relies on it")
 
 
 def joint_trajectory_from_msg(msg: JointTrajectory, robot_joints: list[str], t_now: float,
@@ -971,7 +1032,8 @@ def main(argv: list[str] | None = None) -> int:
     # /joint_states (and the per-step residual and wrench) from the node's own wait set; the rest
     # (parameter services, trajectories, set-points) in an executor thread (rc2_core.directloop)
     return rosutil.run_node(ControllerNode, argv,
-                            spin=direct_spin("joint_states", "collision/residual", "ft_sensor/wrench"))
+                            spin=direct_spin("collision/isolated_joint", "joint_states", "collision/residual",
+                                             "ft_sensor/wrench"))
 
 
 if __name__ == "__main__":

@@ -84,6 +84,8 @@ class Feeder(Node):
         self.detected: list[bool] = []
         self.wrench: list[WrenchStamped] = []
         self.diag: list[DiagnosticArray] = []
+        self.isolated: list[JointState] = []
+        self.create_subscription(JointState, "/collision/isolated_joint", self.isolated.append, rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "/collision/residual", self.res.append, rosutil.STATE_QOS)
         self.create_subscription(Bool, "/collision/detected", lambda m: self.detected.append(m.data),
                                  rosutil.LATCHED_QOS)
@@ -220,6 +222,20 @@ def test_commanded_torque_isolates_actuator_fault(harness) -> None:
     t_det = float(h.feed.diag_value("detection_time_s"))
     assert 0.15 < t_det < 0.16  # 0.5/3 of the step: ~2 ms at K_I = 100 1/s
     assert h.node.n_missing_commands == 0
+    # /collision/isolated_joint: the joint, stamped with the state whose residual first crossed the threshold
+    assert wait_for(lambda: len(h.feed.isolated) == 1)
+    iso = h.feed.isolated[0]
+    assert list(iso.name) == ["joint2"]
+    first = int(np.argmax(np.abs(R[:, 1]) > 0.5))
+    assert rosutil.stamp_ns(iso.header.stamp) == rosutil.stamp_ns(h.feed.res[first].header.stamp)
+    assert f"{rosutil.stamp_to_s(iso.header.stamp):.6f}" == h.feed.diag_value("detection_time_s")
+    # a reset releases it: an empty name list
+    cli = h.feed.create_client(Trigger, "/collision_detector/reset")
+    assert cli.wait_for_service(timeout_sec=WAIT_S)
+    fut = cli.call_async(Trigger.Request())
+    assert wait_for(fut.done) and fut.result().success
+    assert wait_for(lambda: len(h.feed.isolated) == 2)
+    assert list(h.feed.isolated[1].name) == []
 
 
 def test_commands_sent_before_the_detector_matched_are_not_lost() -> None:
