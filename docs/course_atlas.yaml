@@ -855,6 +855,11 @@ entries:
   title: Torque-level fault accommodation, the failed joint floats and the task torque keeps τ_f = 0
   code: rc2_control.laws.accommodation.floating_joint_torque
   test: tests/unit/test_fault_accommodation.py::test_floating_joint_gets_no_torque_and_the_task_goes_on
+- item: 002 §20
+  title: Fault accommodation driven by the detector's run-time isolation (commanded-torque residual), one step of latency
+  code: rc2_control.nodes.controller_node.ControllerNode.on_isolated_joint
+  test: tests/integration/test_fault_accommodation_detected.py::test_detector_isolation_drives_the_accommodation
+  scenario: config/scenarios/planar_3r_fault_accommodation_detected.yaml
 - item: 002 eq. (49)
   title: The elastic planar_2r in the robot description (stiffness, rotor inertia, gear ratio → B_m)
   code: rc2_sim.actuators.elastic_from_description

@@ -16,7 +16,9 @@ Fault accommodation from the detector (``accommodation_source: detector``, laws 
 002 §20): the detector publishes the isolation decided at state k just before the residual of state k, and
 the controller answers state k + 1 only once it holds the residual of state k (the answer to the first
 state does not wait). The isolation of state k is therefore applied, deterministically, from the answer
-to state k + 1: one step of latency, whatever the wall timing.
+to state k + 1: one step of latency, whatever the wall timing. This mode needs a collision_detector (with
+``torque_source: commanded``, the only one that sees actuator faults) in the graph: without residuals the
+controller answers only the first state.
 
 References:
     002 sections 10-15 (laws), docs/architecture.md (lockstep, bad input).

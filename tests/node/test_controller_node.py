@@ -131,7 +131,9 @@ def test_bad_parameters_refuse_to_start() -> None:
         for params, text in (({"law": "no_such_law"}, "no_such_law"),
                              ({"law": "pd", "gains.kp": [1.0, 2.0, 3.0]}, "kp"),
                              ({"setpoint.position": [1.0]}, "setpoint.position"),
-                             ({"reaction": "explode"}, "reaction")):
+                             ({"reaction": "explode"}, "reaction"),
+                             ({"accommodation_source": "oracle"}, "accommodation_source"),
+                             ({"accommodation_source": "detector"}, "accommodate")):  # the law has no accommodate
             with pytest.raises(ValueError, match=text):
                 ControllerNode(context=context, parameter_overrides=[Parameter(k, value=v) for k, v in params.items()])
     finally:
@@ -550,3 +552,42 @@ def test_pose_setpoint_orientation_reaches_the_pose_laws(harness) -> None:
     pub.publish(msg)
     assert wait_for(lambda: h.ctrl.n_rejected > n0)
     np.testing.assert_allclose(h.ctrl.ref.rot, R_d, atol=1e-12)
+
+
+def _joint_msg(t: float, names=(), effort=()) -> JointState:
+    msg = JointState()
+    msg.header.stamp = rosutil.s_to_stamp(t)
+    msg.name = list(names)
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def test_detector_isolation_is_accommodated_from_the_next_state(harness) -> None:
+    """accommodation_source detector: state k + 1 waits for the residual of state k; an isolation stamped k
+    (it may arrive before the controller answered k) reconfigures the law from the answer to k + 1."""
+    h = harness({"robot": "planar_3r", "law": "torque_fault_tolerant", "accommodation_source": "detector",
+                 "gains.kp": [100.0], "gains.kd": [20.0], "gains.kd_null": 5.0})
+    iso_pub = h.sim.create_publisher(JointState, "/collision/isolated_joint", rosutil.LATCHED_QOS)
+    assert wait_for(lambda: iso_pub.get_subscription_count() >= 1
+                    and h.sim.res_pub.get_subscription_count() >= 1), "detector topics not matched"
+    names3, q0, zero = ["joint1", "joint2", "joint3"], [0.3, 1.0, 0.8], [0.0, 0.0, 0.0]
+    first = h.sim.answer(0.0, q0, zero, names=names3)  # the first state does not wait
+    assert first is not None and abs(first.effort[2]) > 1e-3  # torque_lq drives joint3 (gravity on link3)
+    NO_ANSWER_S = 0.5  # an answer would come in milliseconds
+    assert h.sim.answer(0.001, q0, zero, names=names3, timeout=NO_ANSWER_S) is None  # waits for residual 0
+    iso_pub.publish(_joint_msg(0.001, ["joint3"]))  # the detector isolated joint3 at state 1
+    assert wait_for(lambda: h.ctrl._isolated is not None)
+    h.sim.res_pub.publish(_joint_msg(0.0, names3, zero))
+    assert wait_for(lambda: any(rosutil.stamp_ns(c.header.stamp) == 1_000_000 for c in h.sim.cmds))
+    second = next(c for c in h.sim.cmds if rosutil.stamp_ns(c.header.stamp) == 1_000_000)
+    assert abs(second.effort[2]) > 1e-3  # state 1 itself is still answered by the unreconfigured law
+    h.sim.res_pub.publish(_joint_msg(0.001, names3, zero))
+    third = h.sim.answer(0.002, q0, zero, names=names3)
+    assert third is not None and third.effort[2] == 0.0  # from state 2: tau_3 = 0
+    assert h.ctrl.accommodated == [2]
+    assert h.ctrl.diag.values.get("accommodated_joint") == "joint3"
+    assert h.ctrl.diag.values.get("accommodation_time_s") == "0.002000"
+    iso_pub.publish(_joint_msg(0.002, ["elbow"]))  # an unknown joint: rejected, the node carries on
+    assert wait_for(lambda: h.ctrl.n_rejected == 1)
+    h.sim.res_pub.publish(_joint_msg(0.002, names3, zero))
+    assert h.sim.answer(0.003, q0, zero, names=names3) is not None
