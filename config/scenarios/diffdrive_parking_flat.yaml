@@ -34,6 +34,7 @@ nodes:
       law: tracking_nonlinear
       gains: {zeta: 0.7, b: 10.0}
       hold_at_end: true
+      wait_for_plan: true  # start with the plan, whatever the discovery order
       goal_tolerance: 0.005
       goal_angle_tolerance: 0.01
     required: true

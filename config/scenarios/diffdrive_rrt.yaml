@@ -53,4 +53,5 @@ nodes:
       law: tracking_nonlinear
       gains: {zeta: 0.7, b: 10.0}
       hold_at_end: true
+      wait_for_plan: true  # the plan's first pose is stamped for the first step: start with it
     required: true

@@ -33,4 +33,5 @@ nodes:
     parameters:
       law: tracking_io
       gains: {b: 0.2, k1: 2.0, k2: 2.0}
+      wait_for_plan: true  # start with the plan, whatever the discovery order
     required: true

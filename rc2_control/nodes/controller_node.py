@@ -1031,11 +1031,12 @@ def all_param_classes(law: str) -> list[tuple[str, type]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    # /joint_states (and the per-step residual and wrench) from the node's own wait set; the rest
-    # (parameter services, trajectories, set-points) in an executor thread (rc2_core.directloop)
+    # /joint_states and every input that must be seen at the step it belongs to (the detector's verdict,
+    # its residual and isolation, the wrench, the motor states) from the node's own wait set, in this order;
+    # the rest (parameter services, trajectories, set-points) between steps (rc2_core.directloop)
     return rosutil.run_node(ControllerNode, argv,
-                            spin=direct_spin("collision/isolated_joint", "joint_states", "collision/residual",
-                                             "ft_sensor/wrench"))
+                            spin=direct_spin("collision/detected", "collision/isolated_joint", "motor_states",
+                                             "joint_states", "collision/residual", "ft_sensor/wrench"))
 
 
 if __name__ == "__main__":

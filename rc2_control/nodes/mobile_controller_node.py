@@ -58,6 +58,8 @@ class MobileControllerParams:
                                     low=-HUGE, high=HUGE)
     wheel_speed_limit: float = param(0.0, "wheel speed limit of the command [rad/s] (0 = none)", low=0.0)
     hold_at_end: bool = param(True, "after the plan ends, regulate the posture to its last pose")
+    wait_for_plan: bool = param(False, "leave odometry unanswered until a plan or goal has arrived (lockstep: the "
+                                "simulator waits, so a plan that arrives late does not start the robot late)")
     goal_tolerance: float = param(0.0, "distance to the goal below which the command is zero [m] (0 = never)",
                                   low=0.0)
     goal_angle_tolerance: float = param(0.0, "heading error also required for the zero command [rad]",
@@ -100,6 +102,7 @@ class MobileControllerNode(Node):
         self.ref = MobileReference()
         self.n_rejected = self.n_saturated = self.n_commands = 0
         self.last_cmd = (0.0, 0.0)
+        self._unanswered: OdometryMsg | None = None  # an odometry sample waiting for the plan (wait_for_plan)
         # transient-local: a recorder that matched this publisher a little late still gets the first ones
         self.pub = self.create_publisher(TwistStamped, "cmd_vel", rosutil.RECORDED_STREAM_QOS)
         self.create_subscription(OdometryMsg, "odom", self.on_odom, rosutil.STATE_QOS)
@@ -143,6 +146,9 @@ class MobileControllerNode(Node):
         else:
             self.goal, self.path = path.final, None
         self.diag.update(plan_poses=len(t), plan_end_s=f"{path.end_time:.6g}")
+        waiting, self._unanswered = self._unanswered, None
+        if waiting is not None:
+            self.on_odom(waiting)
 
     # ------------------------------------------------------------------------------------- control
     def command(self, t: float, q: np.ndarray) -> tuple[float, float]:
@@ -178,6 +184,9 @@ class MobileControllerNode(Node):
             return
         if not (np.isfinite(q).all() and np.all(np.abs(q[:2]) < HUGE)):
             self.reject("odom_value", f"odom posture not finite or huge: {q.tolist()}", t_s)
+            return
+        if self.p.wait_for_plan and self.path is None and self.goal is None:
+            self._unanswered = msg  # answered when the plan comes (on_plan)
             return
         v, w = self.command(t_s, q)
         if not (math.isfinite(v) and math.isfinite(w)):  # a law singularity must not reach the robot

@@ -111,7 +111,10 @@ def test_view_shows_the_robot_in_chromium(viewer: Any, tmp_path: Path) -> None:
     from playwright.sync_api import sync_playwright
 
     dom, url, out = viewer
-    run = api.launch("planar_2r_computed_torque", duration=1.0, record=False, env={"ROS_DOMAIN_ID": str(dom)},
+    # 10 s of sim time: a standalone viewer is not a named participant, so the run does not wait for it; the
+    # simulator's new participant may discover it only a few wall seconds into the run (seen: after 3 s of a
+    # loaded machine's run), and 10 logged states must still come in
+    run = api.launch("planar_2r_computed_torque", duration=10.0, record=False, env={"ROS_DOMAIN_ID": str(dom)},
                      set={"sim.camera.enabled": True, "sim.camera.rate_hz": 10.0})
     assert run.ok, run.output[-3000:]
     out.wait_for(r"\[view\] 10 states logged", STATES_S)

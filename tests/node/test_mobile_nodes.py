@@ -248,6 +248,31 @@ def test_controller_tracks_a_plan_with_the_pure_law(harness) -> None:
     assert wait_for(lambda: h.node.n_rejected == 2)
 
 
+def test_controller_waiting_for_its_plan_answers_the_first_odometry_with_it(harness) -> None:
+    """wait_for_plan: odometry before the plan is left unanswered (the lockstep simulator waits), then answered
+    with the plan's law as soon as the plan arrives: a late plan cannot start the robot late."""
+    h = harness(MobileControllerNode, {"law": "tracking_nonlinear", "wait_for_plan": True},
+                lambda h: _matched(h.feed.odom_pub) and _matched(h.node.pub) and _matched(h.feed.plan_pub))
+    tp = pm.time_path(pm.CartesianPolynomialPath((0, 0, 0), (2, 1, math.pi / 2), 1.0), 0.5, 1.0, 0.05)
+    h.feed.pose(0.0, (0.0, 0.0, 0.0))
+    assert not wait_for(lambda: len(h.feed.cmd) > 0, timeout=0.5), "answered without a plan"
+    plan = Path()
+    plan.header.frame_id = "odom"
+    for tj, qj in zip(tp.t, tp.q, strict=True):
+        ps = PoseStamped()
+        ps.header.stamp = rosutil.s_to_stamp(float(tj))
+        set_planar_pose(ps.pose, *qj)
+        plan.poses.append(ps)
+    h.feed.plan_pub.publish(plan)
+    assert wait_for(lambda: len(h.feed.cmd) == 1)
+    assert rosutil.stamp_to_s(h.feed.cmd[0].header.stamp) == 0.0
+    ref = mb.MobileReference()
+    mb.PathReference(tp.t, tp.q).at(0.0, ref)
+    want = mb.NonlinearTracking().step(0.0, np.zeros(3), ref)
+    np.testing.assert_allclose(_cmd(h.feed.cmd[0]), want, atol=1e-9)
+    assert np.hypot(*want) > 0.0  # the plan's law, not the zero command of "no plan"
+
+
 def test_controller_refuses_bad_law_and_gains() -> None:
     ros = PrivateRos(DOMAIN)
     try:
