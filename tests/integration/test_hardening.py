@@ -165,11 +165,13 @@ def test_sighup_shuts_down_like_sigterm(launch, tmp_path: Path) -> None:
 
 def test_a_dead_optional_controller_leaves_the_sim_in_its_safe_behaviour_at_full_rate(launch, tmp_path: Path) -> None:
     """The (not required) controller is killed mid-run: the sim says so and finishes at full rate,
-    not at one step per lockstep timeout (here 5 s: 3 s of sim would take over four hours)."""
+    not at one step per lockstep timeout (here 5 s: 20 s of sim would take over a day).
+
+    20 s of sim: the lockstep pair steps at 1-3 k steps/s here, so the kill lands well inside the run."""
     scen = tmp_path / "optional_controller.yaml"
     scen.write_text((ROOT / "config" / "scenarios" / f"{SCENARIO}.yaml").read_text().replace(
         "      publish_reference: false\n    required: true", "      publish_reference: false\n    required: false"))
-    h = launch(str(scen), "--duration", "3", "--no-record")
+    h = launch(str(scen), "--duration", "20", "--no-record")
     m = h.wait_for(r"^\[launch\] started controller \(pid (\d+)\)", LINE_TIMEOUT_S)
     h.wait_for(r"^\[launch\] graph ready", LINE_TIMEOUT_S)
     os.killpg(int(m.group(1)), signal.SIGKILL)
