@@ -38,7 +38,6 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped, WrenchStamped
-from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -48,7 +47,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_srvs.srv import SetBool, Trigger
 
 from rc2_core import rosutil
-from rc2_core.directloop import JointStateWriter
+from rc2_core.directloop import JointStateWriter, LoopOnly
 from rc2_core.params import param
 from rc2_core.robots import load_robot_spec, resolve_urdf
 from rc2_core.timebase import final_step, nearest_step
@@ -260,19 +259,6 @@ def _pose_msg(T: np.ndarray, stamp: Any, frame: str) -> PoseStamped:
     return msg
 
 
-class _LoopOnly(CallbackGroup):
-    """A callback group the executor never serves: the stepping loop takes these messages itself."""
-
-    def can_execute(self, entity: Any) -> bool:
-        return False
-
-    def beginning_execution(self, entity: Any) -> bool:
-        return False
-
-    def ending_execution(self, entity: Any) -> None:
-        pass
-
-
 class _Stopped(Exception):
     """The node is shutting down while the loop waits."""
 
@@ -350,7 +336,7 @@ class SimNode(Node):
         # hop and no thread hand-over per step); free-running, the executor thread delivers them.
         self._direct = self.p.lockstep
         self.cmd_sub = self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.STATE_QOS,
-                                                callback_group=_LoopOnly() if self._direct else None)
+                                                callback_group=LoopOnly() if self._direct else None)
         if self._direct:
             self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, self.context.handle)
             self._signal_gc = SignalHandlerGuardCondition(context=self.context)  # type: ignore[no-untyped-call]
