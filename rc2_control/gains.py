@@ -98,15 +98,38 @@ def joint_inertia_diagonal(model: RobotModel, q0: Sequence[float] | Array) -> Ar
     return np.asarray(np.diag(model.inertia(np.asarray(q0, dtype=float))), dtype=float).copy()
 
 
+#: Smallest eigenvalue kept, relative to the largest, of the scaled mobility matrix Â = D⁻¹ A D⁻¹
+#: (A = J M̂⁻¹ Jᵀ; D scales the translational and the rotational rows each by the square root of their
+#: largest diagonal entry, so that the two units compare) when Λ̂ = A⁻¹ is formed for derived gains. At a
+#: singular configuration A is singular and Λ̂ unbounded (the outstretched 2R arm gave Kp_x = 4e11 N/m
+#: along the radius). With the floor, a task direction's derived bandwidth is at most ω / sqrt(rcond) =
+#: 10 ω once the arm leaves the singularity, so ω dt stays ≤ 1 under the MAX_OMEGA_DT cap; where Â is
+#: better conditioned than 1 / rcond = 100, Λ̂ is the exact inverse.
+TASK_INERTIA_RCOND = 1e-2
+
+
 def task_inertia(model: RobotModel, q0: Sequence[float] | Array, rows: Sequence[int] | None = None,
-                 frame: str | None = None, damping: float = 1e-9) -> Array:
-    """Task-space inertia Λ̂ = (J M̂⁻¹ Jᵀ)⁻¹ at q₀ on the Jacobian rows ``rows`` (default all 6)."""
+                 frame: str | None = None, rcond: float = TASK_INERTIA_RCOND) -> Array:
+    """Task-space inertia Λ̂ = (J M̂⁻¹ Jᵀ)⁻¹ at q₀ on the Jacobian rows ``rows`` (default all 6).
+
+    Bounded at singular configurations: the eigenvalues of the unit-scaled mobility matrix are floored
+    at ``rcond`` times the largest (see :data:`TASK_INERTIA_RCOND`); exact elsewhere.
+    """
     q = np.asarray(q0, dtype=float)
     J = model.jacobian(q, frame)
-    if rows is not None:
-        J = J[list(rows)]
-    A = J @ np.linalg.solve(model.inertia(q), J.T)
-    return np.asarray(np.linalg.inv(A + damping * np.eye(A.shape[0])), dtype=float)
+    idx = list(range(6)) if rows is None else list(rows)
+    A = J[idx] @ np.linalg.solve(model.inertia(q), J[idx].T)
+    diag = np.diag(A)
+    d = np.ones(len(idx))
+    for group in ([k for k, r in enumerate(idx) if r < 3], [k for k, r in enumerate(idx) if r >= 3]):
+        top = float(np.max(diag[group])) if group else 0.0
+        if top > 0:
+            d[group] = np.sqrt(top)
+    scaled = A / np.outer(d, d)
+    w, V = np.linalg.eigh(0.5 * (scaled + scaled.T))
+    floor = rcond * max(float(w[-1]), np.finfo(float).tiny)
+    inv_scaled = (V / np.maximum(w, floor)) @ V.T
+    return np.asarray(inv_scaled / np.outer(d, d), dtype=float)
 
 
 def _task_rows(law_name: str, model: RobotModel, gains: Any) -> list[int]:
@@ -246,16 +269,36 @@ def sampled_stability(law_name: str, model: RobotModel, gains: Any, q0: Sequence
         ok = rho < MAX_SPECTRAL_RADIUS
         return StabilityCheck(True, ok, rho,
                               f"kinematic loop |1 − K dt| = {rho:.3g} (K = {k:.4g} 1/s, dt = {dt:.4g} s)")
+    # Joint directions with neither stiffness nor damping (a J-transpose law at a singular configuration,
+    # a joint with Kp = Kd = 0) are free double integrators: a Jordan block at 1 that the gains do not
+    # touch, and whose computed eigenvalues scatter by ~sqrt(eps) around 1. They span an invariant subspace
+    # of the transition matrix, so its spectrum is {1} plus that of the loop on the complement R.
+    R, free = _acted_directions(Kp, Kd)
+    if R.shape[1] == 0:
+        return StabilityCheck(True, True, 1.0, f"law '{law_name}': no joint direction has stiffness or damping "
+                                               f"at q0 (free motion, marginally stable)")
     if units == "torque":
         Minv = np.linalg.inv(model.inertia(q))
         Ap, Ad = -Minv @ Kp, -Minv @ Kd
     else:
         Ap, Ad = -Kp, -Kd
+    Ap, Ad = R.T @ Ap @ R, R.T @ Ad @ R
     rho = float(np.max(np.abs(np.linalg.eigvals(transition_matrix(Ap, Ad, dt)))))
     ok = rho < MAX_SPECTRAL_RADIUS
     verdict = "stable" if ok else "UNSTABLE"
+    note = f"; {free} free joint direction(s) without stiffness or damping at q0" if free else ""
     return StabilityCheck(True, ok, rho, f"law '{law_name}' at dt = {dt:.4g} s: sampled loop linearised at q0 is "
-                                         f"{verdict} (spectral radius {rho:.4g})")
+                                         f"{verdict} (spectral radius {rho:.4g}{note})")
+
+
+def _acted_directions(Kp: Array, Kd: Array, rtol: float = 1e-8) -> tuple[Array, int]:
+    """(orthonormal basis of the complement of null(K_P) ∩ null(K_D) (n x r), number of free directions)."""
+    K = np.vstack([Kp, Kd])
+    n = K.shape[1]
+    _, s, Vt = np.linalg.svd(K)
+    scale = float(s[0]) if s.size and s[0] > 0 else 0.0
+    r = int(np.sum(s > rtol * scale)) if scale > 0 else 0
+    return Vt[:r].T.copy(), n - r
 
 
 def refuse_unstable_gains(law_name: str, model: RobotModel, gains: Any, q0: Sequence[float] | Array,

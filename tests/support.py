@@ -136,6 +136,7 @@ class PrivateRos:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes: list[Node] = []
         self.stop_first = stop_first
+        self.closed = False
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self._spin if stop_first else self.executor.spin, daemon=True)
 
@@ -153,6 +154,10 @@ class PrivateRos:
         self.thread.start()
 
     def close(self) -> None:
+        """Stop and destroy everything; a second call does nothing (a test may close before the fixture does)."""
+        if self.closed:
+            return
+        self.closed = True
         self.stop_executor()
         self.destroy()
 

@@ -492,7 +492,9 @@ def test_gains_not_given_are_derived_from_the_inertia_at_the_first_state(harness
     np.testing.assert_allclose(g.kd, 40.0 * m, rtol=1e-12)
     expected = np.asarray(g.kp) * (qs - q0) - np.asarray(g.kd) * qd0 + model.gravity(q0)
     np.testing.assert_allclose(a.effort, expected, atol=G_TOL)
-    # a given field is kept, the others still derived
+    # a given field is kept, the others still derived. The first controller is closed first: it listens on the
+    # same topics and would answer the second harness's state with its own gains.
+    h.close()
     h2 = harness({"law": "pd_gravity", "setpoint.position": qs.tolist(), "gains.kp": [50.0]})
     b = h2.sim.answer(0.0, q0, qd0)
     assert b is not None
