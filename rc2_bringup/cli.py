@@ -54,5 +54,12 @@ def main(argv: list[str] | None = None) -> int:
     return run_quietly(run, handle_signals=name not in NODE_COMMANDS)
 
 
+def run() -> None:
+    """The ``rc2`` program (console script): :func:`main`, then :func:`rc2_core.fastexit.exit_process`."""
+    from rc2_core.fastexit import exit_process
+
+    exit_process(main())
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -16,6 +16,7 @@ Exit status: 0 for a clean run (duration reached, every node stopped on SIGINT w
 from __future__ import annotations
 
 import argparse
+import contextlib
 import fcntl
 import functools
 import importlib
@@ -28,6 +29,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -199,6 +201,43 @@ def allocate_domain_id(pool: tuple[int, int] = DOMAIN_POOL) -> tuple[int, int]:
 
 
 # --- the watcher: /clock and the graph, from a tiny rclpy node in this process ---------------------
+
+
+#: Fast DDS participant profile of the launcher's own monitor: it is created before the nodes, so its
+#: start-up announcements reach nobody, and the nodes learnt of it only at its next periodic
+#: announcement, 3 s later (seen in a third of the runs: the end of a 1 s run noticed 2.5 s late).
+#: Announcing every 0.25 s for its whole life costs one small datagram per participant and period.
+MONITOR_PROFILE_XML = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="rc2_launch_monitor" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
+</profiles>
+"""
+PROFILE_ENVS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
+
+
+@contextlib.contextmanager
+def monitor_profile(directory: Path) -> Iterator[None]:
+    """While the monitor's participant is created: :data:`MONITOR_PROFILE_XML` as the default Fast DDS
+    profile, unless the user set a profile file of their own (then theirs, untouched); the environment
+    the nodes inherit is restored afterwards."""
+    if any(os.environ.get(k) for k in PROFILE_ENVS):
+        yield
+        return
+    path = directory / "monitor_fastdds.xml"
+    path.write_text(MONITOR_PROFILE_XML)
+    os.environ[PROFILE_ENVS[0]] = str(path)
+    try:
+        yield
+    finally:
+        os.environ.pop(PROFILE_ENVS[0], None)
 
 
 class GraphMonitor:
@@ -519,7 +558,8 @@ class Launcher:
                  f"ROS_DOMAIN_ID={self.domain_id}, {len(self.nodes)} processes"
                  + (f", recording to {self.bag_dir}" if self.bag_dir is not None and sc.record is not None else ""))
         try:  # first, so that its discovery runs while the nodes start
-            self.monitor = GraphMonitor([sp.clock_topic for sp in self.sims] or ["/clock"])
+            with monitor_profile(self.tmpdir):
+                self.monitor = GraphMonitor([sp.clock_topic for sp in self.sims] or ["/clock"])
         except Exception as exc:
             self.failures.append(f"cannot start the launch monitor: {exc}")
             self.log(f"error: cannot start the launch monitor: {exc}")
@@ -897,4 +937,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from rc2_core.fastexit import exit_process
+
+    exit_process(main())

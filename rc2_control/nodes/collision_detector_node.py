@@ -37,7 +37,6 @@ References:
 from __future__ import annotations
 
 import array
-import sys
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -488,4 +487,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from rc2_core.fastexit import exit_process
+
+    exit_process(main())

@@ -3,7 +3,7 @@
 It is the cheapest lockstep partner rclpy allows (no executor: states are taken from its own wait
 set), so that the bench measures the simulator node and the DDS round trip, not a control law.
 When a state stamped at or after ``--until`` seconds arrives it prints one JSON line
-``{"states": N, "steps": K, "wall_s": W, "steps_per_s": K / W}`` (measured between the first and
+``{"states": N, "steps": K, "wall_s": W, "steps_per_s": K / W}`` (N distinct stamps; measured between the first and
 the last state it answered) and exits.
 
 Usage: ``python -m rc2_sim.nodes.echo_controller --until 3.0 [--ros-args ...]``.
@@ -48,8 +48,9 @@ class EchoController(Node):
         now, ns = time.perf_counter(), rosutil.stamp_ns(msg.header.stamp)
         if self.first is None:
             self.first = (now, ns)
-        self.last = (now, ns)
-        self.n += 1
+        if self.last is None or ns > self.last[1]:  # a repeated state (start-up handshake) is not a step
+            self.last = (now, ns)
+            self.n += 1
         if ns >= self.until_ns:
             self.done = True
 
@@ -100,4 +101,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from rc2_core.fastexit import exit_process
+
+    exit_process(main())

@@ -1105,4 +1105,6 @@ def _robot_from_args(ros_args: list[str]) -> str:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from rc2_core.fastexit import exit_process
+
+    exit_process(main())

@@ -28,7 +28,6 @@ is not a pinhole matrix) is rejected with a throttled log and /diagnostics; the 
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 from typing import Any
 
@@ -243,4 +242,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from rc2_core.fastexit import exit_process
+
+    exit_process(main())
