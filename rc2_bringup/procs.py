@@ -285,4 +285,6 @@ def run(argv: Sequence[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run(sys.argv[1:]))
+    from rc2_core.fastexit import exit_process
+
+    exit_process(run(sys.argv[1:]))
