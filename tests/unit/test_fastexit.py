@@ -27,6 +27,23 @@ def test_exit_process_keeps_status_output_and_atexit(tmp_path: Path) -> None:
     assert marker.read_text() == "ran"
 
 
+def test_non_daemon_threads_finish_before_the_atexit_handlers(tmp_path: Path) -> None:
+    """The interpreter's own order: a running non-daemon thread is joined, then atexit runs."""
+    log = tmp_path / "order.txt"
+    code = textwrap.dedent(f"""
+        import atexit, threading, time
+        from rc2_core.fastexit import exit_process
+        def work():
+            time.sleep(0.3)
+            open({str(log)!r}, "a").write("thread ")
+        atexit.register(lambda: open({str(log)!r}, "a").write("atexit"))
+        threading.Thread(target=work).start()
+        exit_process(0)
+    """)
+    assert subprocess.run([sys.executable, "-c", code], cwd=ROOT, timeout=60).returncode == 0
+    assert log.read_text() == "thread atexit"
+
+
 def test_none_is_status_zero() -> None:
     code = "from rc2_core.fastexit import exit_process; exit_process(None)"
     assert subprocess.run([sys.executable, "-c", code], cwd=ROOT, timeout=60).returncode == 0
