@@ -62,6 +62,9 @@ from rc2_core.robots import load_robot_spec
 REACTIONS = ("none", "hold", "float", "reflex")
 ACCOMMODATION_SOURCES = ("time", "detector")
 RESET_WAIT_S = 5.0  # [s, wall] longest wait for the trial reset service to be discovered
+#: [s, wall] before its first wrench, a wrench law waits this long for a publisher of ft_sensor/wrench to be
+#: discovered (the lockstep simulator asks for an unanswered state again every 0.1 s)
+WRENCH_DISCOVERY_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -275,12 +278,18 @@ class ControllerNode(Node):
         self.create_subscription(Bool, "collision/detected", self.on_collision, rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "collision/residual", self.on_residual, rosutil.STATE_QOS)
         # force/torque sensing for the interaction laws: each state is answered with the wrench of its own
-        # stamp (the simulator publishes it just before the state; whichever arrives second answers)
+        # stamp (the simulator publishes it just before the state; whichever arrives second answers). The
+        # reader is transient-local like the simulator's per-step streams, so a wrench published before this
+        # reader matched still arrives; until the first wrench, a state waits for it while a publisher of
+        # ft_sensor/wrench exists or has not been seen for WRENCH_DISCOVERY_S (a simulator without a sensor).
         self.uses_wrench = bool(getattr(self.law, "uses_wrench", False))
         self._wrench = np.zeros(6)
         self._wrench_ns = -1
+        self._wrench_search_since: float | None = None  # wall time of the first state met without any wrench
+        self._wrench_sub: Any = None
         if self.uses_wrench:
-            self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench, rosutil.STATE_QOS)
+            self._wrench_sub = self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench,
+                                                        rosutil.RECORDED_STREAM_QOS)
         # motor-side laws (elastic joints): each state is answered with the motor state of its own stamp
         self.motor_side = bool(getattr(self.law, "motor_side", False))
         self._motor_ns = -1
@@ -480,7 +489,7 @@ class ControllerNode(Node):
             kind, tmsg = self.traj_pending
             self.traj_pending = None
             self._start_trajectory(kind, tmsg, t)
-        if self.uses_wrench and 0 <= self._wrench_ns < ns:
+        if self.uses_wrench and self._wrench_ns < ns and self._wrench_expected():
             self._unanswered = msg  # its wrench is still on its way: on_wrench answers
             return
         if self.motor_side and self._motor_ns < ns:
@@ -748,6 +757,26 @@ class ControllerNode(Node):
             self.traj = None
             self.ref.residual[:] = self.residual
             self._switch(self.reflex_law, "reacting", t, "collision detected: reflex along the residual")
+
+    def _wrench_expected(self) -> bool:
+        """Whether a state waits for its wrench: always once one arrived; before that, while ft_sensor/wrench has a
+        publisher, or for WRENCH_DISCOVERY_S after the first state (then it is answered with a zero wrench, said once
+        in the log and /diagnostics: the simulator has no F/T sensor)."""
+        if self._wrench_ns >= 0 or self._wrench_sub.get_publisher_count() > 0:
+            return True
+        now = time.monotonic()
+        if self._wrench_search_since is None:
+            self._wrench_search_since = now
+        if now - self._wrench_search_since < WRENCH_DISCOVERY_S:
+            return True
+        if self._wrench_search_since != -math.inf:
+            self._wrench_search_since = -math.inf
+            why = (f"no publisher of ft_sensor/wrench after {WRENCH_DISCOVERY_S:g} s: law '{self.p.law}' runs with a "
+                   "zero measured wrench (give the simulator an F/T sensor)")
+            self.log.warning(why)
+            self.diag.set("warn", why)
+            self.diag.update(ft_sensor="no publisher: zero wrench")
+        return False
 
     def on_wrench(self, msg: WrenchStamped) -> None:
         f, m = msg.wrench.force, msg.wrench.torque

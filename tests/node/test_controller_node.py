@@ -7,11 +7,13 @@ thread; every wait is bounded. ROS_DOMAIN_ID 30 or 31, one per pytest-xdist work
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
 import rclpy
+from geometry_msgs.msg import WrenchStamped
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -593,3 +595,57 @@ def test_detector_isolation_is_accommodated_from_the_next_state(harness) -> None
     assert wait_for(lambda: h.ctrl.n_rejected == 1)
     h.sim.res_pub.publish(_joint_msg(0.002, names3, zero))
     assert h.sim.answer(0.003, q0, zero, names=names3) is not None
+
+
+class WrenchSource(Node):
+    """The simulator's F/T stream alone: ft_sensor/wrench, transient-local like the simulator's per-step streams."""
+
+    def __init__(self, context: Context) -> None:
+        super().__init__("fake_ft", context=context)
+        self.pub = self.create_publisher(WrenchStamped, "/ft_sensor/wrench", rosutil.RECORDED_STREAM_QOS)
+
+    def send(self, t: float, fx: float) -> None:
+        msg = WrenchStamped()
+        msg.header.stamp = rosutil.s_to_stamp(t)
+        msg.wrench.force.x = fx
+        self.pub.publish(msg)
+
+
+IMPEDANCE = {"law": "impedance", "gains.mass": [5.0, 5.0], "gains.kp": [500.0, 500.0], "gains.kd": [50.0, 50.0]}
+
+
+def test_a_wrench_law_answers_state_0_with_a_wrench_published_before_it_matched() -> None:
+    """The first wrench (stamp 0) is published before the controller exists; state 0 is answered with it, not with a
+    zero wrench (the reader is transient-local and the first state waits for its wrench). Without any F/T
+    publisher, the state is answered after WRENCH_DISCOVERY_S with a zero wrench, and the node says so."""
+    from rc2_control.nodes.controller_node import WRENCH_DISCOVERY_S
+
+    q0 = [0.3, 0.6]
+    at_rest = RobotModel.from_robot("planar_2r").fk(np.array(q0))[:3, 3].tolist()  # set-point = the tip: no error
+    answers: dict[str, np.ndarray] = {}
+    for case in ("wrench", "no_sensor"):
+        ros = PrivateRos(DOMAIN)
+        try:
+            if case == "wrench":
+                ft = ros.add(WrenchSource(ros.context))
+                ft.send(0.0, 40.0)
+            params = {**IMPEDANCE, "setpoint.pose": at_rest}
+            ctrl = ros.add(ControllerNode(context=ros.context,
+                                          parameter_overrides=[Parameter(k, value=v) for k, v in params.items()]))
+            sim = ros.add(FakeSim(ros.context))
+            ros.start()
+            assert wait_for(lambda c=ctrl, f=sim: f.pub.get_subscription_count() >= 1
+                            and c.cmd_pub.get_subscription_count() >= 1)
+            t0 = time.monotonic()
+            cmd = None
+            while cmd is None and time.monotonic() - t0 < WAIT_S + WRENCH_DISCOVERY_S:
+                cmd = sim.answer(0.0, q0, [0.0, 0.0], timeout=0.1)  # asked again every 0.1 s, as the simulator does
+            assert cmd is not None, case
+            if case == "no_sensor":
+                assert time.monotonic() - t0 >= WRENCH_DISCOVERY_S * 0.9  # it waited for a sensor first
+                assert ctrl.diag.values.get("ft_sensor") == "no publisher: zero wrench"
+            answers[case] = np.asarray(cmd.effort)
+        finally:
+            ros.close()
+    # 40 N along x through Jᵀ: the answers differ by at least a newton metre on some joint
+    assert np.abs(answers["wrench"] - answers["no_sensor"]).max() > 1.0, answers
