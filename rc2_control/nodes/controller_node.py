@@ -286,17 +286,21 @@ class ControllerNode(Node):
         self._wrench = np.zeros(6)
         self._wrench_ns = -1
         self._wrench_search_since: float | None = None  # wall time of the first state met without any wrench
-        self._wrench_sub: Any = None
-        if self.uses_wrench:
-            self._wrench_sub = self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench,
-                                                        rosutil.RECORDED_STREAM_QOS)
+        self._wrench_subs: list[Any] = []
+        if self.uses_wrench:  # a volatile reader too: a volatile F/T driver does not match a transient-local one
+            self._wrench_subs = [self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench, qos)
+                                 for qos in (rosutil.STATE_QOS, rosutil.RECORDED_STREAM_QOS)]
         # motor-side laws (elastic joints): each state is answered with the motor state of its own stamp
         self.motor_side = bool(getattr(self.law, "motor_side", False))
         self._motor_ns = -1
         self._theta = np.zeros(self.n)
         self._theta_dot = np.zeros(self.n)
         if self.motor_side:
-            self.create_subscription(JointState, "motor_states", self.on_motor_state, rosutil.STATE_QOS)
+            # two readers, as for the wrench: a transient-local one (the simulator's stream: a motor state published
+            # before it matched still arrives; state k waits for motor state k, and only the joint state is asked
+            # for again) and a volatile one (any other publisher); an older or repeated stamp is ignored
+            for qos in (rosutil.STATE_QOS, rosutil.RECORDED_STREAM_QOS):
+                self.create_subscription(JointState, "motor_states", self.on_motor_state, qos)
         # preallocated messages (the per-step path allocates as little as it can)
         self.cmd = JointState()
         self.cmd.name = self.joint_names
@@ -762,7 +766,7 @@ class ControllerNode(Node):
         """Whether a state waits for its wrench: always once one arrived; before that, while ft_sensor/wrench has a
         publisher, or for WRENCH_DISCOVERY_S after the first state (then it is answered with a zero wrench, said once
         in the log and /diagnostics: the simulator has no F/T sensor)."""
-        if self._wrench_ns >= 0 or self._wrench_sub.get_publisher_count() > 0:
+        if self._wrench_ns >= 0 or any(sub.get_publisher_count() > 0 for sub in self._wrench_subs):
             return True
         now = time.monotonic()
         if self._wrench_search_since is None:
@@ -784,8 +788,11 @@ class ControllerNode(Node):
         if not np.isfinite(w).all() or np.abs(w[:3]).max() > 1e4 or np.abs(w[3:]).max() > 1e3:
             self.reject("wrench", "ft_sensor/wrench: non-finite or beyond 1e4 N / 1e3 N m; ignored")
             return
+        ns = rosutil.stamp_ns(msg.header.stamp)
+        if ns <= self._wrench_ns:
+            return  # the same wrench through the other reader, or an older one
         self._wrench[:] = w
-        self._wrench_ns = rosutil.stamp_ns(msg.header.stamp)
+        self._wrench_ns = ns
         self.ref.wrench = self._wrench
         pending = self._unanswered
         if pending is not None and rosutil.stamp_ns(pending.header.stamp) <= self._wrench_ns:
@@ -798,9 +805,12 @@ class ControllerNode(Node):
             self.reject("motor_state", f"motor_states: expected {self.n} finite positions and velocities, got "
                         f"{len(msg.position)} and {len(msg.velocity)}")
             return
+        ns = rosutil.stamp_ns(msg.header.stamp)
+        if ns <= self._motor_ns:
+            return  # the same motor state through the other reader, or an older one
         self._theta[:] = th
         self._theta_dot[:] = thd
-        self._motor_ns = rosutil.stamp_ns(msg.header.stamp)
+        self._motor_ns = ns
         pending = self._unanswered
         if pending is not None and rosutil.stamp_ns(pending.header.stamp) <= self._motor_ns:
             self._answer_unanswered()

@@ -324,7 +324,7 @@ class SimNode(Node):
         self.ft_pub = (self.create_publisher(WrenchStamped, "ft_sensor/wrench", rosutil.RECORDED_STREAM_QOS)
                        if self.ftp.link else None)
         # elastic joints: the motor side (position θ, velocity θ̇, effort = motor torque), just before each state
-        self.motor_pub = (self.create_publisher(JointState, "motor_states", rosutil.STATE_QOS)
+        self.motor_pub = (self.create_publisher(JointState, "motor_states", rosutil.RECORDED_STREAM_QOS)
                           if self.sim.elastic is not None else None)
         self.contact_pub = self.contact_point_pub = None
         if self.ctp.surfaces:
