@@ -7,7 +7,9 @@ through :func:`run_node`. Nothing here contains an algorithm.
 from __future__ import annotations
 
 import dataclasses
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -354,6 +356,16 @@ class Diagnostics:
 # --- main() -------------------------------------------------------------------------------------
 
 
+#: set by :func:`run_node`'s SIGINT handler: a conversion error raised while a SIGINT was being handled is
+#: the interrupt, not a fault
+_SIGINT_SEEN = threading.Event()
+
+
+def _on_sigint(_signum: int, _frame: Any) -> None:
+    _SIGINT_SEEN.set()
+    raise KeyboardInterrupt
+
+
 def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
              spin: Callable[[Node], int | None] | None = None) -> int:
     """Standard node ``main``: init, build, spin, exit cleanly on SIGINT/SIGTERM.
@@ -364,6 +376,10 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
     exit status (a run that could not do its job exits non-zero).
     """
     args = list(sys.argv if argv is None else argv)
+    # Python's SIGINT behaviour (KeyboardInterrupt), recorded: rclpy's handler chains to it
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is \
+            signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_sigint)
     rclpy.init(args=args)
     node: Node | None = None
     status = 0
@@ -382,8 +398,10 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None,
     except RuntimeError:
         # A SIGINT that lands while rclpy converts a taken message raises "Unable to convert call
         # argument" from pybind11 instead of KeyboardInterrupt (seen under load, cf.
-        # ros/joint_state_publisher#117): a clean shutdown when the context is already going down.
-        if rclpy.ok():  # type: ignore[attr-defined]
+        # ros/joint_state_publisher#117): a clean shutdown when the context is already going down or a
+        # SIGINT was handled (rclpy's handler does not shut the context down at once: two launched nodes
+        # exited 1 that way in one run, SIGINTed while messages still flowed).
+        if rclpy.ok() and not _SIGINT_SEEN.is_set():  # type: ignore[attr-defined]
             raise
     finally:
         if node is not None:
