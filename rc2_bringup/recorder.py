@@ -75,9 +75,6 @@ class RecorderParams:
     track_topics: tuple[str, ...] = param((), "recorded topics whose latest header stamp is reported in /diagnostics "
                                           "('last_stamp_ns TOPIC'), with the subscribe_last ones: rc2 launch waits "
                                           "for the last step of each before it stops the nodes")
-    quiet_report_s: float = param(0.05, "when the tracked stamps stop advancing (the run's end, or a stall), report "
-                                  "them in /diagnostics after this long instead of at the next flush [s, wall]",
-                                  low=0.005, high=60.0)
     final_stamp_s: float = param(-1.0, "on stop, drain until each subscribe_last topic has delivered a message "
                                  "stamped at least this (the run's last step, set by rc2 launch) or drain_timeout_s "
                                  "passed [s] (< 0 = no such wait)")
@@ -168,9 +165,6 @@ class RecorderNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)  # wall timers even under use_sim_time
         self._discovery_timer = self.create_timer(p.discovery_period_s, self.discover, clock=steady)
         self._flush_timer = self.create_timer(p.flush_period_s, self.flush, clock=steady)
-        self._seen_stamps: dict[str, int] = {}  # tracked stamps at the previous quiet check
-        self._reported_stamps: dict[str, int] = {}  # tracked stamps in the last /diagnostics
-        self._quiet_timer = self.create_timer(p.quiet_report_s, self._report_when_quiet, clock=steady)
         what = ", ".join(sorted(self._wanted)) if self._wanted else "all topics"
         self.get_logger().info(f"recording {what} to {self.output} ({p.storage})")
         self.discover()
@@ -299,22 +293,11 @@ class RecorderNode(Node):
         self.flushed = self.written
         self._publish_diagnostics()
 
-    def _report_when_quiet(self) -> None:
-        """Publish /diagnostics at once when the tracked stamps stopped advancing and were not yet reported:
-        rc2 launch waits for the last step's stamps before it stops the nodes, so the end of a run is seen
-        within ``quiet_report_s`` rather than at the next flush."""
-        now = dict(self.last_stamp_ns)
-        quiet = now == self._seen_stamps
-        self._seen_stamps = now
-        if quiet and now and now != self._reported_stamps:
-            self._publish_diagnostics()
-
     def _publish_diagnostics(self) -> None:
         values = {"messages": self.written, "flushed": self.flushed, "topics": len(self._subs),
                   "output": str(self.output)}
         values.update({f"count {t}": n for t, n in sorted(self.counts.items())})
         values.update({f"last_stamp_ns {t}": ns for t, ns in sorted(self.last_stamp_ns.items())})
-        self._reported_stamps = dict(self.last_stamp_ns)
         self._diag.update(**values)
         self._diag.publish(time.time())
 
@@ -367,7 +350,6 @@ def spin_until_signal(node: Node, stop: list[int] | None = None) -> None:
         if isinstance(node, RecorderNode) and node.context.ok():
             node.destroy_timer(node._discovery_timer)  # only subscriptions left: each spin is a message
             node.destroy_timer(node._flush_timer)
-            node.destroy_timer(node._quiet_timer)
             # Drain until the queues have been idle for DRAIN_IDLE_S (one empty 50 ms spin is not
             # enough on a loaded machine: the executor may simply not have been scheduled yet).
             # With final_stamp_s, not before the state topic has delivered the run's last step.

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -31,7 +32,13 @@ def test_the_documented_example(tmp_path: Path, monkeypatch: pytest.MonkeyPatch)
     assert isinstance(run, api.Run) and run.ok
     assert run.bag_dir == tmp_path / "out" / "pid"
     js = run.bag["/joint_states"]
-    msgs = js.messages
+
+    def stamp(m: Any) -> int:
+        return int(m.header.stamp.sec) * 10**9 + int(m.header.stamp.nanosec)
+
+    # a state the simulator published again while it was unanswered (same stamp, same content) is one row
+    raw = js.messages
+    msgs = [pair for i, pair in enumerate(raw) if i == 0 or stamp(pair[1]) != stamp(raw[i - 1][1])]
     # oracle: rosbags' generic decoding of each message (the reader takes a fast CDR path)
     assert js.position.shape == (len(msgs), 2) and len(js) == len(msgs)
     assert np.array_equal(js.position, np.array([m.position for _t, m in msgs]))
