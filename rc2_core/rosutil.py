@@ -353,6 +353,17 @@ class Diagnostics:
         self._pub.publish(arr)
 
 
+def subscribe_stream(node: Node, msg_type: Any, topic: str, callback: Callable[[Any], None]) -> list[Any]:
+    """Two readers of one per-step stream, volatile and transient-local (:data:`STATE_QOS`,
+    :data:`RECORDED_STREAM_QOS`), with the same callback, which must ignore a stamp it has already seen.
+
+    The transient-local reader gets from a transient-local publisher (the simulator's and the controller's
+    per-step streams) what was published before it matched; a volatile publisher (a user's driver,
+    ``ros2 topic pub``) cannot match a transient-local reader and is heard by the volatile one.
+    """
+    return [node.create_subscription(msg_type, topic, callback, qos) for qos in (STATE_QOS, RECORDED_STREAM_QOS)]
+
+
 # --- main() -------------------------------------------------------------------------------------
 
 

@@ -148,13 +148,9 @@ class CollisionDetectorNode(Node):
         self.create_subscription(JointState, "joint_states", self.on_state, rosutil.STATE_QOS)
         if self.p.torque_source == "commanded":
             # Two readers of the same commands (a stamp is stored once, so a command heard twice counts
-            # once): the transient-local one gets, from a transient-local publisher such as the
-            # controller, the commands sent before this node matched it (the controller answers state 0
-            # as soon as the simulator sends it, and nothing checks that the controller has matched this
-            # node by then); the volatile one hears volatile publishers, which a transient-local reader
-            # cannot match.
-            self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.STATE_QOS)
-            self.create_subscription(JointState, "joint_commands", self.on_command, rosutil.RECORDED_STREAM_QOS)
+            # once): the controller answers state 0 as soon as the simulator sends it, and nothing checks
+            # that the controller has matched this node by then (rosutil.subscribe_stream).
+            rosutil.subscribe_stream(self, JointState, "joint_commands", self.on_command)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.res_msg = JointState()
         self.res_msg.name = list(self.joint_names)

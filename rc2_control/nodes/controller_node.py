@@ -278,29 +278,27 @@ class ControllerNode(Node):
         self.create_subscription(Bool, "collision/detected", self.on_collision, rosutil.LATCHED_QOS)
         self.create_subscription(JointState, "collision/residual", self.on_residual, rosutil.STATE_QOS)
         # force/torque sensing for the interaction laws: each state is answered with the wrench of its own
-        # stamp (the simulator publishes it just before the state; whichever arrives second answers). The
-        # reader is transient-local like the simulator's per-step streams, so a wrench published before this
-        # reader matched still arrives; until the first wrench, a state waits for it while a publisher of
-        # ft_sensor/wrench exists or has not been seen for WRENCH_DISCOVERY_S (a simulator without a sensor).
+        # stamp (the simulator publishes it just before the state; whichever arrives second answers). Its
+        # readers (rosutil.subscribe_stream) get a wrench published before they matched; until the first
+        # wrench, a state waits for it while a publisher of ft_sensor/wrench exists or has not been seen for
+        # WRENCH_DISCOVERY_S (a simulator without a sensor).
         self.uses_wrench = bool(getattr(self.law, "uses_wrench", False))
         self._wrench = np.zeros(6)
         self._wrench_ns = -1
         self._wrench_search_since: float | None = None  # wall time of the first state met without any wrench
+        self._wrench_missing = False  # no publisher within WRENCH_DISCOVERY_S: states answered with a zero wrench
         self._wrench_subs: list[Any] = []
-        if self.uses_wrench:  # a volatile reader too: a volatile F/T driver does not match a transient-local one
-            self._wrench_subs = [self.create_subscription(WrenchStamped, "ft_sensor/wrench", self.on_wrench, qos)
-                                 for qos in (rosutil.STATE_QOS, rosutil.RECORDED_STREAM_QOS)]
+        if self.uses_wrench:
+            self._wrench_subs = rosutil.subscribe_stream(self, WrenchStamped, "ft_sensor/wrench", self.on_wrench)
         # motor-side laws (elastic joints): each state is answered with the motor state of its own stamp
         self.motor_side = bool(getattr(self.law, "motor_side", False))
         self._motor_ns = -1
         self._theta = np.zeros(self.n)
         self._theta_dot = np.zeros(self.n)
         if self.motor_side:
-            # two readers, as for the wrench: a transient-local one (the simulator's stream: a motor state published
-            # before it matched still arrives; state k waits for motor state k, and only the joint state is asked
-            # for again) and a volatile one (any other publisher); an older or repeated stamp is ignored
-            for qos in (rosutil.STATE_QOS, rosutil.RECORDED_STREAM_QOS):
-                self.create_subscription(JointState, "motor_states", self.on_motor_state, qos)
+            # as for the wrench: a motor state published before this node matched still arrives (state k waits
+            # for motor state k, and only the joint state is asked for again)
+            rosutil.subscribe_stream(self, JointState, "motor_states", self.on_motor_state)
         # preallocated messages (the per-step path allocates as little as it can)
         self.cmd = JointState()
         self.cmd.name = self.joint_names
@@ -773,8 +771,8 @@ class ControllerNode(Node):
             self._wrench_search_since = now
         if now - self._wrench_search_since < WRENCH_DISCOVERY_S:
             return True
-        if self._wrench_search_since != -math.inf:
-            self._wrench_search_since = -math.inf
+        if not self._wrench_missing:
+            self._wrench_missing = True
             why = (f"no publisher of ft_sensor/wrench after {WRENCH_DISCOVERY_S:g} s: law '{self.p.law}' runs with a "
                    "zero measured wrench (give the simulator an F/T sensor)")
             self.log.warning(why)
